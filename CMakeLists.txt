@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.22)
+project(vgc LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(VGC_BUILD_TESTS "Build the C++ tests (ctest)" ON)
+option(VGC_BUILD_PYTHON "Build the _core Python module" OFF)
+option(VGC_BUILD_BENCHMARKS "Build the C++ benchmarks" ON)
+option(VGC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(VGC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(orocos_kdl REQUIRED)
+find_package(fcl REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
+
+add_library(vgc_core STATIC
+  cpp/src/geometry.cpp
+  cpp/src/robot_model.cpp
+  cpp/src/kinematics.cpp
+  cpp/src/inverse_kinematics.cpp
+  cpp/src/collision.cpp
+)
+target_include_directories(vgc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(vgc_core PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} fcl PkgConfig::URDFDOM PkgConfig::TINYXML2)
+target_compile_options(vgc_core PRIVATE -Wall -Wextra)
+
+# Paths the tests and benchmarks read: the shipped robot model and the read-only shared material.
+set(VGC_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/python/vgc/data)
+set(VGC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared)
+
+if(VGC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+
+if(VGC_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+if(VGC_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.12 CONFIG REQUIRED)
+  pybind11_add_module(_core cpp/bindings/module.cpp)
+  target_link_libraries(_core PRIVATE vgc_core)
+  install(TARGETS _core DESTINATION vgc)
+endif()

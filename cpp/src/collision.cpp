@@ -1,0 +1,289 @@
+#include "vgc/collision.hpp"
+
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+
+#include <cmath>
+#include <map>
+
+#include "vgc/errors.hpp"
+#include "vgc/kinematics.hpp"
+
+namespace vgc {
+namespace {
+
+using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;
+
+/// GJK convergence tolerance (m): FCL's default of 1e-6 leaves distances too noisy to
+/// difference for gradients.
+constexpr double kGjkTolerance = 1e-10;
+
+Geometry makeGeometry(const Shape& shape) {
+  switch (shape.type) {
+    case ShapeType::Box:
+      return std::make_shared<fcl::Boxd>(shape.box_size);
+    case ShapeType::Sphere:
+      return std::make_shared<fcl::Sphered>(shape.radius);
+    case ShapeType::Cylinder:
+      return std::make_shared<fcl::Cylinderd>(shape.radius, shape.length);
+    case ShapeType::Capsule:
+      return std::make_shared<fcl::Capsuled>(shape.radius, shape.length);
+  }
+  return nullptr;
+}
+
+bool collide(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const fcl::CollisionGeometryd& b,
+             const fcl::Transform3d& tb) {
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  fcl::collide(&a, ta, &b, tb, request, result);
+  return result.isCollision();
+}
+
+/// Signed distance with witness points. FCL's libccd solver (its GST_INDEP solver aborts the
+/// process on some penetrating box-capsule pairs). Its answer is checked for a consistent
+/// sign and witness points; where inconsistent, penetration comes from FCL's contact (EPA) and
+/// separation from plain GJK distance.
+double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const fcl::CollisionGeometryd& b,
+                      const fcl::Transform3d& tb, Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
+  fcl::DistanceRequestd request(true, true);
+  request.gjk_solver_type = fcl::GST_LIBCCD;
+  request.distance_tolerance = kGjkTolerance;
+  fcl::DistanceResultd result;
+  fcl::distance(&a, ta, &b, tb, request, result);
+  double distance = result.min_distance;
+  point_a = result.nearest_points[0];
+  point_b = result.nearest_points[1];
+  const double gap = (point_a - point_b).norm();
+  constexpr double kTolerance = 1e-4;
+  const bool consistent = std::isfinite(distance) && std::abs(gap - std::abs(distance)) < kTolerance;
+  const bool colliding = collide(a, ta, b, tb);
+  const bool sign_agrees = colliding ? distance < kTolerance : distance > -kTolerance;
+  if (consistent && sign_agrees) return distance;
+  if (colliding) {
+    fcl::CollisionRequestd contact_request(1, true);
+    fcl::CollisionResultd contact_result;
+    fcl::collide(&a, ta, &b, tb, contact_request, contact_result);
+    if (contact_result.numContacts() > 0) {
+      const auto& contact = contact_result.getContact(0);
+      // FCL's contact normal points from the first body into the second.
+      point_a = contact.pos + 0.5 * contact.penetration_depth * contact.normal;
+      point_b = contact.pos - 0.5 * contact.penetration_depth * contact.normal;
+      return -contact.penetration_depth;
+    }
+    point_a = point_b = result.nearest_points[0];
+    return 0.0;
+  }
+  fcl::DistanceRequestd plain(true, false);
+  plain.distance_tolerance = kGjkTolerance;
+  fcl::DistanceResultd plain_result;
+  fcl::distance(&a, ta, &b, tb, plain, plain_result);
+  point_a = plain_result.nearest_points[0];
+  point_b = plain_result.nearest_points[1];
+  return plain_result.min_distance;
+}
+
+fcl::Transform3d toFcl(const Eigen::Isometry3d& pose) {
+  fcl::Transform3d transform = fcl::Transform3d::Identity();
+  transform.linear() = pose.linear();
+  transform.translation() = pose.translation();
+  return transform;
+}
+
+Eigen::AlignedBox3d worldBox(const WorldObject& object) {
+  Eigen::Vector3d half = Eigen::Vector3d::Zero();
+  const Shape& shape = object.shape;
+  switch (shape.type) {
+    case ShapeType::Box:
+      half = 0.5 * shape.box_size;
+      break;
+    case ShapeType::Sphere:
+      half.setConstant(shape.radius);
+      break;
+    case ShapeType::Cylinder:
+      half = Eigen::Vector3d(shape.radius, shape.radius, 0.5 * shape.length);
+      break;
+    case ShapeType::Capsule:
+      half = Eigen::Vector3d(shape.radius, shape.radius, 0.5 * shape.length + shape.radius);
+      break;
+  }
+  const Eigen::Vector3d extent = object.pose.linear().cwiseAbs() * half;
+  return Eigen::AlignedBox3d(object.pose.translation() - extent, object.pose.translation() + extent);
+}
+
+}  // namespace
+
+double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Vector3d* point_a,
+                               Eigen::Vector3d* point_b) {
+  a.shape.validate("primitiveSignedDistance", "a");
+  b.shape.validate("primitiveSignedDistance", "b");
+  Eigen::Vector3d pa, pb;
+  const double distance = signedDistance(*makeGeometry(a.shape), toFcl(a.pose), *makeGeometry(b.shape), toFcl(b.pose), pa, pb);
+  if (point_a) *point_a = pa;
+  if (point_b) *point_b = pb;
+  return distance;
+}
+
+struct CollisionModel::Impl {
+  struct RobotPrimitive {
+    int link;
+    Eigen::Isometry3d local;
+    Geometry geometry;
+    double bound;
+  };
+  struct Obstacle {
+    Geometry geometry;
+    fcl::Transform3d pose;
+    Eigen::AlignedBox3d box;
+  };
+  std::vector<RobotPrimitive> primitives;
+  std::vector<Obstacle> obstacles;
+  std::vector<std::pair<int, int>> self_pairs;  // primitive indices of non-allowed link pairs
+
+  std::vector<fcl::Transform3d> place(const std::vector<Eigen::Isometry3d>& poses) const {
+    std::vector<fcl::Transform3d> placed(primitives.size());
+    for (std::size_t i = 0; i < primitives.size(); ++i) placed[i] = toFcl(poses[primitives[i].link] * primitives[i].local);
+    return placed;
+  }
+
+  /// A lower bound on the distance between a robot primitive and an obstacle (bounding sphere to box).
+  double objectBound(const RobotPrimitive& primitive, const fcl::Transform3d& pose, const Obstacle& obstacle) const {
+    return obstacle.box.exteriorDistance(pose.translation()) - primitive.bound;
+  }
+
+  double selfBound(int a, int b, const std::vector<fcl::Transform3d>& placed) const {
+    return (placed[a].translation() - placed[b].translation()).norm() - primitives[a].bound - primitives[b].bound;
+  }
+};
+
+CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vector<WorldObject> objects)
+    : robot_(std::move(robot)), objects_(std::move(objects)), impl_(std::make_unique<Impl>()) {
+  if (!robot_) throw InvalidInput("CollisionModel", "robot", "no robot given");
+  std::map<std::string, int> ids;
+  for (std::size_t i = 0; i < objects_.size(); ++i) {
+    const WorldObject& object = objects_[i];
+    const std::string field = "objects[" + std::to_string(i) + "] '" + object.id + "'";
+    if (object.id.empty()) throw InvalidInput("CollisionModel", field, "empty id");
+    if (!ids.emplace(object.id, static_cast<int>(i)).second) throw InvalidInput("CollisionModel", field, "duplicate id");
+    object.shape.validate("CollisionModel", field);
+    if (!object.pose.matrix().allFinite()) throw InvalidInput("CollisionModel", field + " pose", "not finite");
+    impl_->obstacles.push_back({makeGeometry(object.shape), toFcl(object.pose), worldBox(object)});
+  }
+  const auto& links = robot_->links();
+  for (std::size_t link = 0; link < links.size(); ++link) {
+    for (const Primitive& primitive : links[link].collision) {
+      impl_->primitives.push_back({static_cast<int>(link), primitive.pose, makeGeometry(primitive.shape),
+                                   primitive.shape.boundingRadius()});
+    }
+  }
+  for (std::size_t a = 0; a < impl_->primitives.size(); ++a) {
+    for (std::size_t b = a + 1; b < impl_->primitives.size(); ++b) {
+      if (!robot_->isCollisionAllowed(impl_->primitives[a].link, impl_->primitives[b].link)) {
+        impl_->self_pairs.emplace_back(static_cast<int>(a), static_cast<int>(b));
+      }
+    }
+  }
+}
+
+CollisionModel::~CollisionModel() = default;
+
+int CollisionModel::objectIndex(const std::string& id) const {
+  for (std::size_t i = 0; i < objects_.size(); ++i) {
+    if (objects_[i].id == id) return static_cast<int>(i);
+  }
+  throw InvalidInput("scene", "object", "unknown object '" + id + "'");
+}
+
+bool CollisionModel::inCollision(const Eigen::VectorXd& q) const {
+  const auto placed = impl_->place(linkPoses(*robot_, q));
+  for (std::size_t i = 0; i < impl_->primitives.size(); ++i) {
+    for (const auto& obstacle : impl_->obstacles) {
+      if (impl_->objectBound(impl_->primitives[i], placed[i], obstacle) > 0.0) continue;
+      if (collide(*impl_->primitives[i].geometry, placed[i], *obstacle.geometry, obstacle.pose)) return true;
+    }
+  }
+  for (const auto& [a, b] : impl_->self_pairs) {
+    if (impl_->selfBound(a, b, placed) > 0.0) continue;
+    if (collide(*impl_->primitives[a].geometry, placed[a], *impl_->primitives[b].geometry, placed[b])) return true;
+  }
+  return false;
+}
+
+std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorXd& q, double cutoff,
+                                                            bool with_gradients) const {
+  if (!std::isfinite(cutoff)) throw InvalidInput("signedDistances", "cutoff", "must be finite");
+  const auto poses = linkPoses(*robot_, q);
+  const auto placed = impl_->place(poses);
+  std::vector<SignedDistance> distances;
+  auto finish = [&](SignedDistance& entry, const Eigen::Vector3d& other_center) {
+    const Eigen::Vector3d difference = entry.point - entry.other_point;
+    const double gap = difference.norm();
+    if (gap > 1e-9) {
+      entry.normal = entry.distance >= 0.0 ? Eigen::Vector3d(difference / gap) : Eigen::Vector3d(-difference / gap);
+    } else {
+      // Touching: no witness direction, so move away from the other body's centre.
+      const Eigen::Vector3d away = entry.point - other_center;
+      entry.normal = away.norm() > 1e-12 ? Eigen::Vector3d(away.normalized()) : Eigen::Vector3d::UnitZ();
+    }
+    if (with_gradients) {
+      entry.gradient = (entry.normal.transpose() * pointJacobian(*robot_, poses, entry.link, entry.point).topRows<3>()).transpose();
+      if (entry.other_link >= 0) {
+        entry.gradient -= (entry.normal.transpose() *
+                           pointJacobian(*robot_, poses, entry.other_link, entry.other_point).topRows<3>())
+                              .transpose();
+      }
+    }
+    distances.push_back(std::move(entry));
+  };
+  for (std::size_t i = 0; i < impl_->primitives.size(); ++i) {
+    const auto& primitive = impl_->primitives[i];
+    for (std::size_t k = 0; k < impl_->obstacles.size(); ++k) {
+      const auto& obstacle = impl_->obstacles[k];
+      if (impl_->objectBound(primitive, placed[i], obstacle) > cutoff) continue;
+      SignedDistance entry;
+      entry.link = primitive.link;
+      entry.object = static_cast<int>(k);
+      entry.distance = signedDistance(*primitive.geometry, placed[i], *obstacle.geometry, obstacle.pose, entry.point,
+                                      entry.other_point);
+      if (entry.distance <= cutoff) finish(entry, obstacle.pose.translation());
+    }
+  }
+  for (const auto& [a, b] : impl_->self_pairs) {
+    if (impl_->selfBound(a, b, placed) > cutoff) continue;
+    SignedDistance entry;
+    entry.link = impl_->primitives[a].link;
+    entry.other_link = impl_->primitives[b].link;
+    entry.distance = signedDistance(*impl_->primitives[a].geometry, placed[a], *impl_->primitives[b].geometry, placed[b],
+                                    entry.point, entry.other_point);
+    if (entry.distance <= cutoff) finish(entry, placed[b].translation());
+  }
+  return distances;
+}
+
+double CollisionModel::minimumDistance(const Eigen::VectorXd& q, double cutoff) const {
+  double minimum = cutoff;
+  for (const auto& entry : signedDistances(q, cutoff, false)) minimum = std::min(minimum, entry.distance);
+  return minimum;
+}
+
+std::vector<bool> CollisionModel::inCollisionBatch(const Eigen::MatrixXd& trajectory) const {
+  std::vector<bool> result(trajectory.rows());
+  for (Eigen::Index row = 0; row < trajectory.rows(); ++row) result[row] = inCollision(trajectory.row(row).transpose());
+  return result;
+}
+
+std::vector<std::vector<SignedDistance>> CollisionModel::signedDistancesBatch(const Eigen::MatrixXd& trajectory,
+                                                                              double cutoff,
+                                                                              bool with_gradients) const {
+  std::vector<std::vector<SignedDistance>> result(trajectory.rows());
+  for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
+    result[row] = signedDistances(trajectory.row(row).transpose(), cutoff, with_gradients);
+  }
+  return result;
+}
+
+}  // namespace vgc

@@ -1,0 +1,96 @@
+#include "vgc/inverse_kinematics.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "vgc/errors.hpp"
+#include "vgc/kinematics.hpp"
+
+namespace vgc {
+namespace {
+
+double wrapAngle(double angle) { return std::remainder(angle, 2.0 * M_PI); }
+
+/// Keeps a configuration inside the joint limits; continuous joints are wrapped instead.
+void project(const RobotModel& robot, const std::vector<int>& joints, Eigen::VectorXd& q) {
+  for (int joint : joints) {
+    const Joint& info = robot.joints()[joint];
+    q[joint] = info.type == JointType::Continuous ? wrapAngle(q[joint]) : std::clamp(q[joint], info.lower, info.upper);
+  }
+}
+
+bool isDistinct(const std::vector<Eigen::VectorXd>& solutions, const Eigen::VectorXd& q, double tolerance) {
+  for (const auto& other : solutions) {
+    if ((other - q).cwiseAbs().maxCoeff() < tolerance) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
+                 const Eigen::VectorXd& seed_configuration, const IkOptions& options) {
+  robot.checkConfiguration(seed_configuration, "seed_configuration");
+  if (link < 0 || link >= static_cast<int>(robot.links().size())) throw InvalidInput("solveIk", "link", "index out of range");
+  if (joints.empty()) throw InvalidInput("solveIk", "joints", "no joints to move");
+  for (int joint : joints) {
+    if (joint < 0 || joint >= robot.dof()) throw InvalidInput("solveIk", "joints", "index out of range");
+  }
+  if (!target.matrix().allFinite()) throw InvalidInput("solveIk", "target", "pose is not finite");
+  if (options.max_solutions < 1 || options.max_attempts < 1 || options.max_iterations < 1) {
+    throw InvalidInput("IkOptions", "max_solutions/max_attempts/max_iterations", "must be at least 1");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  std::mt19937_64 generator(options.seed);
+  IkResult result;
+  const int m = static_cast<int>(joints.size());
+  Eigen::VectorXd q = seed_configuration;
+  for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
+    if (attempt > 0 && elapsed() > options.time_limit) break;
+    ++result.attempts;
+    q = seed_configuration;
+    if (attempt > 0) {
+      for (int joint : joints) {
+        const Joint& info = robot.joints()[joint];
+        const double lower = std::isfinite(info.lower) ? info.lower : -M_PI;
+        const double upper = std::isfinite(info.upper) ? info.upper : M_PI;
+        q[joint] = std::uniform_real_distribution<double>(lower, upper)(generator);
+      }
+    }
+    project(robot, joints, q);
+    double damping = 1e-3;
+    for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
+      ++result.iterations;
+      const auto poses = linkPoses(robot, q);
+      const Eigen::Matrix<double, 6, 1> error = poseError(poses[link], target);
+      if (error.head<3>().norm() < options.position_tolerance && error.tail<3>().norm() < options.orientation_tolerance) {
+        if (isDistinct(result.solutions, q, options.distinct_tolerance)) result.solutions.push_back(q);
+        break;
+      }
+      const Jacobian full = pointJacobian(robot, poses, link, poses[link].translation());
+      Eigen::Matrix<double, 6, Eigen::Dynamic> j(6, m);
+      for (int k = 0; k < m; ++k) j.col(k) = full.col(joints[k]);
+      // Levenberg-Marquardt: accept a step only if it reduces the error, else damp harder.
+      const Eigen::MatrixXd normal = j * j.transpose() + damping * Eigen::MatrixXd::Identity(6, 6);
+      const Eigen::VectorXd step = j.transpose() * normal.ldlt().solve(error);
+      Eigen::VectorXd candidate = q;
+      for (int k = 0; k < m; ++k) candidate[joints[k]] += step[k];
+      project(robot, joints, candidate);
+      const double candidate_error = poseError(linkPose(robot, candidate, link), target).norm();
+      if (candidate_error < error.norm()) {
+        q = candidate;
+        damping = std::max(damping * 0.3, 1e-9);
+      } else {
+        damping *= 10.0;
+        if (damping > 1e3) break;
+      }
+    }
+    if (static_cast<int>(result.solutions.size()) >= options.max_solutions) break;
+  }
+  result.solve_time = elapsed();
+  return result;
+}
+
+}  // namespace vgc

@@ -1,0 +1,68 @@
+#include "vgc/kinematics.hpp"
+
+namespace vgc {
+namespace {
+
+Eigen::Isometry3d toEigen(const KDL::Frame& frame) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) pose.linear()(r, c) = frame.M(r, c);
+    pose.translation()[r] = frame.p[r];
+  }
+  return pose;
+}
+
+Eigen::Vector3d toEigen(const KDL::Vector& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+}  // namespace
+
+std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q) {
+  robot.checkConfiguration(q);
+  const auto& links = robot.links();
+  std::vector<Eigen::Isometry3d> poses(links.size());
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    const Link& link = links[i];
+    const double position = link.joint >= 0 ? q[link.joint] : 0.0;
+    const Eigen::Isometry3d local = toEigen(link.segment.pose(position));
+    poses[i] = link.parent >= 0 ? poses[link.parent] * local : local;
+  }
+  return poses;
+}
+
+Eigen::Isometry3d linkPose(const RobotModel& robot, const Eigen::VectorXd& q, int link) {
+  return linkPoses(robot, q).at(link);
+}
+
+Jacobian pointJacobian(const RobotModel& robot, const std::vector<Eigen::Isometry3d>& poses, int link,
+                       const Eigen::Vector3d& point) {
+  Jacobian result = Jacobian::Zero(6, robot.dof());
+  for (int joint : robot.chain(link)) {
+    const Link& child = robot.links()[robot.joints()[joint].child_link];
+    const Eigen::Isometry3d& parent = poses[child.parent];
+    const KDL::Joint& kdl_joint = child.segment.getJoint();
+    const Eigen::Vector3d axis = parent.linear() * toEigen(kdl_joint.JointAxis());
+    if (robot.joints()[joint].type == JointType::Prismatic) {
+      result.block<3, 1>(0, joint) = axis;
+    } else {
+      const Eigen::Vector3d origin = parent * toEigen(kdl_joint.JointOrigin());
+      result.block<3, 1>(0, joint) = axis.cross(point - origin);
+      result.block<3, 1>(3, joint) = axis;
+    }
+  }
+  return result;
+}
+
+Jacobian jacobian(const RobotModel& robot, const Eigen::VectorXd& q, int link, const Eigen::Vector3d& point_in_link) {
+  const auto poses = linkPoses(robot, q);
+  return pointJacobian(robot, poses, link, poses.at(link) * point_in_link);
+}
+
+Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& pose, const Eigen::Isometry3d& target) {
+  Eigen::Matrix<double, 6, 1> error;
+  error.head<3>() = target.translation() - pose.translation();
+  const Eigen::AngleAxisd rotation(target.linear() * pose.linear().transpose());
+  error.tail<3>() = rotation.angle() * rotation.axis();
+  return error;
+}
+
+}  // namespace vgc

@@ -1,0 +1,383 @@
+#include "vgc/robot_model.hpp"
+
+#include <tinyxml2.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "vgc/errors.hpp"
+
+namespace vgc {
+namespace {
+
+std::string readFile(const std::string& path, const std::string& field) {
+  std::ifstream stream(path);
+  if (!stream) throw InvalidInput(path, field, "cannot read the file");
+  std::stringstream text;
+  text << stream.rdbuf();
+  return text.str();
+}
+
+KDL::Vector toKdl(const urdf::Vector3& v) { return KDL::Vector(v.x, v.y, v.z); }
+
+KDL::Frame toKdl(const urdf::Pose& pose) {
+  const urdf::Rotation& r = pose.rotation;
+  return KDL::Frame(KDL::Rotation::Quaternion(r.x, r.y, r.z, r.w), toKdl(pose.position));
+}
+
+Eigen::Isometry3d toEigen(const urdf::Pose& pose) {
+  Eigen::Isometry3d result = Eigen::Isometry3d::Identity();
+  const urdf::Rotation& r = pose.rotation;
+  result.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+  result.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return result;
+}
+
+bool finite(const urdf::Vector3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+bool finite(const urdf::Pose& pose) {
+  const urdf::Rotation& r = pose.rotation;
+  return finite(pose.position) && std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.z) &&
+         std::isfinite(r.w);
+}
+
+/// Checks the XML structure that urdfdom would only report on the console.
+void checkUrdfStructure(const std::string& urdf, const std::string& source) {
+  tinyxml2::XMLDocument document;
+  if (document.Parse(urdf.c_str(), urdf.size()) != tinyxml2::XML_SUCCESS) {
+    throw InvalidInput(source, "xml", std::string("not well-formed XML (line ") +
+                                          std::to_string(document.ErrorLineNum()) + "): " +
+                                          document.ErrorStr());
+  }
+  const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
+  if (robot == nullptr) throw InvalidInput(source, "robot", "no <robot> element");
+  std::set<std::string> links;
+  for (auto* link = robot->FirstChildElement("link"); link; link = link->NextSiblingElement("link")) {
+    const char* name = link->Attribute("name");
+    if (name == nullptr || *name == '\0') throw InvalidInput(source, "link", "a <link> has no name");
+    if (!links.insert(name).second) throw InvalidInput(source, std::string("link ") + name, "duplicate link name");
+  }
+  if (links.empty()) throw InvalidInput(source, "link", "the robot has no links");
+  std::map<std::string, std::string> parent_of;
+  for (auto* joint = robot->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
+    const char* name = joint->Attribute("name");
+    if (name == nullptr || *name == '\0') throw InvalidInput(source, "joint", "a <joint> has no name");
+    const std::string field = std::string("joint ") + name;
+    const auto* parent = joint->FirstChildElement("parent");
+    const auto* child = joint->FirstChildElement("child");
+    const char* parent_link = parent ? parent->Attribute("link") : nullptr;
+    const char* child_link = child ? child->Attribute("link") : nullptr;
+    if (parent_link == nullptr) throw InvalidInput(source, field + " parent", "missing parent link");
+    if (child_link == nullptr) throw InvalidInput(source, field + " child", "missing child link");
+    if (!links.count(parent_link)) throw InvalidInput(source, field + " parent", std::string("unknown link '") + parent_link + "'");
+    if (!links.count(child_link)) throw InvalidInput(source, field + " child", std::string("unknown link '") + child_link + "'");
+    if (!parent_of.emplace(child_link, parent_link).second) {
+      throw InvalidInput(source, field + " child", std::string("link '") + child_link + "' has two parent joints");
+    }
+    if (const auto* axis = joint->FirstChildElement("axis")) {
+      std::istringstream values(axis->Attribute("xyz") ? axis->Attribute("xyz") : "");
+      double x = 0, y = 0, z = 0;
+      if (!(values >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) ||
+          std::sqrt(x * x + y * y + z * z) < 1e-9) {
+        throw InvalidInput(source, field + " axis", "the axis must be three finite numbers, not all zero");
+      }
+    }
+  }
+  for (const auto& [child, parent] : parent_of) {
+    std::string link = parent;
+    for (std::size_t steps = 0;; ++steps) {
+      if (link == child || steps > parent_of.size()) throw InvalidInput(source, "link " + child, "the joints form a cycle");
+      auto up = parent_of.find(link);
+      if (up == parent_of.end()) break;
+      link = up->second;
+    }
+  }
+  std::size_t roots = 0;
+  for (const auto& link : links) roots += parent_of.count(link) == 0;
+  if (roots != 1) throw InvalidInput(source, "link", "the links form " + std::to_string(roots) + " trees, not one");
+}
+
+Shape shapeFromUrdf(const urdf::Geometry& geometry, const std::string& source, const std::string& field) {
+  Shape shape;
+  switch (geometry.type) {
+    case urdf::Geometry::SPHERE:
+      shape = Shape::sphere(static_cast<const urdf::Sphere&>(geometry).radius);
+      break;
+    case urdf::Geometry::BOX: {
+      const auto& box = static_cast<const urdf::Box&>(geometry);
+      shape = Shape::box(box.dim.x, box.dim.y, box.dim.z);
+      break;
+    }
+    case urdf::Geometry::CYLINDER: {
+      const auto& cylinder = static_cast<const urdf::Cylinder&>(geometry);
+      shape = Shape::cylinder(cylinder.radius, cylinder.length);
+      break;
+    }
+    default:
+      throw InvalidInput(source, field, "mesh collision geometry is not supported: use box, sphere or cylinder");
+  }
+  shape.validate(source, field);
+  return shape;
+}
+
+}  // namespace
+
+/// Builds a RobotModel from parsed URDF and SRDF (a friend, so RobotModel keeps no parsing code).
+class RobotModelReader {
+ public:
+  static RobotModel read(const std::string& urdf, const std::string& srdf, const std::string& source) {
+    checkUrdfStructure(urdf, source);
+    urdf::ModelInterfaceSharedPtr parsed = urdf::parseURDF(urdf);
+    if (!parsed) throw InvalidInput(source, "robot", "urdfdom could not read the description");
+    RobotModel model;
+    model.name_ = parsed->getName();
+    model.tree_ = KDL::Tree(parsed->getRoot()->name);
+    addLink(model, *parsed->getRoot(), -1, source);
+    for (const auto& [name, joint] : parsed->joints_) {
+      if (joint->type == urdf::Joint::FIXED) model.fixed_joints_.insert(name);
+    }
+    addAdjacentPairs(model);
+    if (!srdf.empty()) readSrdf(model, srdf, source + " (srdf)");
+    if (model.groups_.empty()) {
+      std::vector<int> all(model.joints_.size());
+      for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+      model.groups_["all"] = all;
+    }
+    return model;
+  }
+
+ private:
+  static void addLink(RobotModel& model, const urdf::Link& link, int parent, const std::string& source) {
+    const int index = static_cast<int>(model.links_.size());
+    Link entry;
+    entry.name = link.name;
+    entry.parent = parent;
+    std::vector<int> chain = parent >= 0 ? model.chains_[parent] : std::vector<int>{};
+    KDL::Joint kdl_joint(link.name + "_root", KDL::Joint::None);
+    KDL::Frame origin = KDL::Frame::Identity();
+    if (const auto& joint = link.parent_joint) {
+      const std::string field = "joint " + joint->name;
+      entry.parent_joint = joint->name;
+      if (!finite(joint->parent_to_joint_origin_transform)) throw InvalidInput(source, field + " origin", "not finite");
+      origin = toKdl(joint->parent_to_joint_origin_transform);
+      const KDL::Vector axis = origin.M * toKdl(joint->axis);
+      switch (joint->type) {
+        case urdf::Joint::FIXED:
+          kdl_joint = KDL::Joint(joint->name, KDL::Joint::None);
+          break;
+        case urdf::Joint::REVOLUTE:
+        case urdf::Joint::CONTINUOUS:
+        case urdf::Joint::PRISMATIC: {
+          const bool prismatic = joint->type == urdf::Joint::PRISMATIC;
+          kdl_joint = KDL::Joint(joint->name, origin.p, axis, prismatic ? KDL::Joint::TransAxis : KDL::Joint::RotAxis);
+          Joint movable;
+          movable.name = joint->name;
+          movable.child_link = index;
+          if (joint->type == urdf::Joint::CONTINUOUS) {
+            movable.type = JointType::Continuous;
+            movable.lower = -std::numeric_limits<double>::infinity();
+            movable.upper = std::numeric_limits<double>::infinity();
+          } else {
+            movable.type = prismatic ? JointType::Prismatic : JointType::Revolute;
+            if (!joint->limits) throw InvalidInput(source, field + " limit", "a revolute or prismatic joint needs limits");
+            movable.lower = joint->limits->lower;
+            movable.upper = joint->limits->upper;
+            if (!std::isfinite(movable.lower) || !std::isfinite(movable.upper) || movable.lower > movable.upper) {
+              throw InvalidInput(source, field + " limit", "lower and upper must be finite with lower <= upper");
+            }
+          }
+          if (joint->limits) movable.max_velocity = joint->limits->velocity;
+          entry.joint = static_cast<int>(model.joints_.size());
+          chain.push_back(entry.joint);
+          model.joint_index_[movable.name] = entry.joint;
+          model.joints_.push_back(movable);
+          break;
+        }
+        default:
+          throw InvalidInput(source, field, "floating and planar joints are not supported");
+      }
+    }
+    entry.segment = KDL::Segment(link.name, kdl_joint, origin);
+    if (parent >= 0) model.tree_.addSegment(entry.segment, model.links_[parent].name);
+    for (std::size_t i = 0; i < link.collision_array.size(); ++i) {
+      const auto& collision = link.collision_array[i];
+      const std::string field = "link " + link.name + " collision " + std::to_string(i);
+      if (!collision->geometry) throw InvalidInput(source, field, "no geometry");
+      if (!finite(collision->origin)) throw InvalidInput(source, field + " origin", "not finite");
+      entry.collision.push_back({shapeFromUrdf(*collision->geometry, source, field), toEigen(collision->origin)});
+    }
+    model.link_index_[link.name] = index;
+    model.links_.push_back(std::move(entry));
+    model.chains_.push_back(chain);
+    for (const auto& child : link.child_links) addLink(model, *child, index, source);
+  }
+
+  /// Each link with geometry is adjacent to its nearest ancestor with geometry.
+  static void addAdjacentPairs(RobotModel& model) {
+    for (int i = 0; i < static_cast<int>(model.links_.size()); ++i) {
+      if (model.links_[i].collision.empty()) continue;
+      int ancestor = model.links_[i].parent;
+      while (ancestor >= 0 && model.links_[ancestor].collision.empty()) ancestor = model.links_[ancestor].parent;
+      if (ancestor >= 0) model.allowed_.insert({std::min(i, ancestor), std::max(i, ancestor)});
+    }
+  }
+
+  static void readSrdf(RobotModel& model, const std::string& srdf, const std::string& source) {
+    tinyxml2::XMLDocument document;
+    if (document.Parse(srdf.c_str(), srdf.size()) != tinyxml2::XML_SUCCESS) {
+      throw InvalidInput(source, "xml", std::string("not well-formed XML (line ") +
+                                            std::to_string(document.ErrorLineNum()) + "): " + document.ErrorStr());
+    }
+    const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
+    if (robot == nullptr) throw InvalidInput(source, "robot", "no <robot> element");
+    auto attribute = [&](const tinyxml2::XMLElement* element, const char* key, const std::string& field) {
+      const char* value = element->Attribute(key);
+      if (value == nullptr) throw InvalidInput(source, field, std::string("missing attribute '") + key + "'");
+      return std::string(value);
+    };
+    for (auto* passive = robot->FirstChildElement("passive_joint"); passive;
+         passive = passive->NextSiblingElement("passive_joint")) {
+      model.passive_joints_.insert(attribute(passive, "name", "passive_joint"));
+    }
+    for (auto* group = robot->FirstChildElement("group"); group; group = group->NextSiblingElement("group")) {
+      const std::string name = attribute(group, "name", "group");
+      std::vector<int> joints;
+      for (auto* joint = group->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
+        const std::string joint_name = attribute(joint, "name", "group " + name + " joint");
+        if (model.fixed_joints_.count(joint_name)) continue;
+        joints.push_back(model.jointIndex(joint_name, "group " + name + " joint"));
+      }
+      for (auto* chain = group->FirstChildElement("chain"); chain; chain = chain->NextSiblingElement("chain")) {
+        const int base = model.linkIndex(attribute(chain, "base_link", "group " + name + " chain"), "group " + name + " chain base_link");
+        const int tip = model.linkIndex(attribute(chain, "tip_link", "group " + name + " chain"), "group " + name + " chain tip_link");
+        const auto& base_chain = model.chains_[base];
+        for (int joint : model.chains_[tip]) {
+          if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) joints.push_back(joint);
+        }
+      }
+      if (!joints.empty()) model.groups_[name] = joints;
+    }
+    for (auto* state = robot->FirstChildElement("group_state"); state; state = state->NextSiblingElement("group_state")) {
+      const std::string name = attribute(state, "name", "group_state");
+      std::vector<std::pair<int, double>> values;
+      for (auto* joint = state->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
+        const std::string field = "group_state " + name + " joint";
+        const std::string joint_name = attribute(joint, "name", field);
+        const int index = model.jointIndex(joint_name, field);
+        double value = 0.0;
+        if (joint->QueryDoubleAttribute("value", &value) != tinyxml2::XML_SUCCESS || !std::isfinite(value)) {
+          throw InvalidInput(source, field + " " + joint_name, "value must be a finite number");
+        }
+        values.emplace_back(index, value);
+      }
+      model.named_configurations_[name] = values;
+    }
+    for (auto* pair = robot->FirstChildElement("disable_collisions"); pair;
+         pair = pair->NextSiblingElement("disable_collisions")) {
+      const int a = model.linkIndex(attribute(pair, "link1", "disable_collisions"), "disable_collisions link1");
+      const int b = model.linkIndex(attribute(pair, "link2", "disable_collisions"), "disable_collisions link2");
+      model.allowed_.insert({std::min(a, b), std::max(a, b)});
+    }
+  }
+};
+
+RobotModel RobotModel::fromUrdf(const std::string& urdf, const std::string& srdf, const std::string& source) {
+  return RobotModelReader::read(urdf, srdf, source);
+}
+
+RobotModel RobotModel::fromFiles(const std::string& urdf_path, const std::string& srdf_path) {
+  const std::string urdf = readFile(urdf_path, "urdf");
+  const std::string srdf = srdf_path.empty() ? std::string() : readFile(srdf_path, "srdf");
+  try {
+    return RobotModelReader::read(urdf, srdf, urdf_path);
+  } catch (const InvalidInput& error) {
+    if (error.source() == urdf_path + " (srdf)") throw InvalidInput(srdf_path, error.field(), error.what());
+    throw;
+  }
+}
+
+int RobotModel::linkIndex(const std::string& name, const std::string& field) const {
+  auto found = link_index_.find(name);
+  if (found == link_index_.end()) throw InvalidInput(name_, field, "unknown link '" + name + "'");
+  return found->second;
+}
+
+int RobotModel::jointIndex(const std::string& name, const std::string& field) const {
+  auto found = joint_index_.find(name);
+  if (found == joint_index_.end()) throw InvalidInput(name_, field, "unknown or fixed joint '" + name + "'");
+  return found->second;
+}
+
+bool RobotModel::knowsJoint(const std::string& name) const {
+  return joint_index_.count(name) || fixed_joints_.count(name) || passive_joints_.count(name);
+}
+
+std::vector<std::string> RobotModel::groupNames() const {
+  std::vector<std::string> names;
+  for (const auto& [name, joints] : groups_) names.push_back(name);
+  return names;
+}
+
+const std::vector<int>& RobotModel::group(const std::string& name) const {
+  auto found = groups_.find(name);
+  if (found == groups_.end()) throw InvalidInput(name_, "group", "unknown planning group '" + name + "'");
+  return found->second;
+}
+
+std::vector<std::string> RobotModel::namedConfigurationNames() const {
+  std::vector<std::string> names;
+  for (const auto& [name, values] : named_configurations_) names.push_back(name);
+  return names;
+}
+
+Eigen::VectorXd RobotModel::namedConfiguration(const std::string& name) const {
+  auto found = named_configurations_.find(name);
+  if (found == named_configurations_.end()) {
+    throw InvalidInput(name_, "configuration", "unknown named configuration '" + name + "'");
+  }
+  Eigen::VectorXd q = defaultConfiguration();
+  for (const auto& [joint, value] : found->second) q[joint] = value;
+  return q;
+}
+
+Eigen::VectorXd RobotModel::defaultConfiguration() const {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(dof());
+  return q.cwiseMax(lowerLimits()).cwiseMin(upperLimits());
+}
+
+Eigen::VectorXd RobotModel::lowerLimits() const {
+  Eigen::VectorXd limits(dof());
+  for (int i = 0; i < dof(); ++i) limits[i] = joints_[i].lower;
+  return limits;
+}
+
+Eigen::VectorXd RobotModel::upperLimits() const {
+  Eigen::VectorXd limits(dof());
+  for (int i = 0; i < dof(); ++i) limits[i] = joints_[i].upper;
+  return limits;
+}
+
+bool RobotModel::withinLimits(const Eigen::VectorXd& q, double tolerance) const {
+  for (int i = 0; i < dof(); ++i) {
+    if (q[i] < joints_[i].lower - tolerance || q[i] > joints_[i].upper + tolerance) return false;
+  }
+  return true;
+}
+
+void RobotModel::checkConfiguration(const Eigen::VectorXd& q, const std::string& source) const {
+  if (q.size() != dof()) {
+    throw InvalidInput(source, "size", "expected " + std::to_string(dof()) + " joint values, got " + std::to_string(q.size()));
+  }
+  for (int i = 0; i < dof(); ++i) {
+    if (!std::isfinite(q[i])) throw InvalidInput(source, joints_[i].name, "value is not finite");
+  }
+}
+
+bool RobotModel::isCollisionAllowed(int link_a, int link_b) const {
+  return link_a == link_b || allowed_.count({std::min(link_a, link_b), std::max(link_a, link_b)}) > 0;
+}
+
+}  // namespace vgc

@@ -1,0 +1,30 @@
+#pragma once
+// Shared helpers of the C++ tests: the shipped Fetch model and random configurations.
+
+#include <memory>
+#include <random>
+#include <string>
+
+#include "vgc/robot_model.hpp"
+
+namespace vgc::test {
+
+inline std::shared_ptr<const RobotModel> fetch() {
+  static auto robot = std::make_shared<const RobotModel>(
+      RobotModel::fromFiles(VGC_DATA_DIR "/fetch/fetch.urdf", VGC_DATA_DIR "/fetch/fetch.srdf"));
+  return robot;
+}
+
+/// Uniform within the limits; continuous joints within [-pi, pi].
+inline Eigen::VectorXd randomConfiguration(const RobotModel& robot, std::mt19937_64& generator) {
+  Eigen::VectorXd q(robot.dof());
+  for (int i = 0; i < robot.dof(); ++i) {
+    const Joint& joint = robot.joints()[i];
+    const double lower = std::isfinite(joint.lower) ? joint.lower : -M_PI;
+    const double upper = std::isfinite(joint.upper) ? joint.upper : M_PI;
+    q[i] = std::uniform_real_distribution<double>(lower, upper)(generator);
+  }
+  return q;
+}
+
+}  // namespace vgc::test

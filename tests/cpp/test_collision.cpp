@@ -1,0 +1,152 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "support.hpp"
+#include "vgc/collision.hpp"
+#include "vgc/errors.hpp"
+#include "vgc/kinematics.hpp"
+
+using namespace vgc;
+
+namespace {
+
+Primitive at(const Shape& shape, double x, double y = 0.0, double z = 0.0, double yaw = 0.0) {
+  Primitive primitive{shape, Eigen::Isometry3d::Identity()};
+  primitive.pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  primitive.pose.translation() = Eigen::Vector3d(x, y, z);
+  return primitive;
+}
+
+/// A robot with one prismatic joint along x carrying a sphere of radius 0.1.
+std::shared_ptr<const RobotModel> slider() {
+  static auto robot = std::make_shared<const RobotModel>(RobotModel::fromUrdf(R"(
+    <robot name="slider"><link name="base"/>
+      <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+      <joint name="x" type="prismatic"><parent link="base"/><child link="ball"/><axis xyz="1 0 0"/>
+        <limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>)"));
+  return robot;
+}
+
+}  // namespace
+
+TEST(PrimitiveSignedDistance, SphereAndBoxMatchAnalyticValues) {
+  const Primitive box = at(Shape::box(0.4, 0.6, 0.8), 0.0);
+  for (double x : {0.5, 0.31, 0.25, 0.15, 0.05}) {
+    // Along x the nearest box feature is the face at x = 0.2, inside and out.
+    const double expected = x >= 0.2 ? x - 0.2 - 0.1 : -(0.2 - x) - 0.1;
+    EXPECT_NEAR(primitiveSignedDistance(at(Shape::sphere(0.1), x), box), expected, 1e-6) << "x " << x;
+  }
+  for (double x : {0.6, 0.45, 0.35}) {
+    EXPECT_NEAR(primitiveSignedDistance(at(Shape::box(0.2, 0.2, 0.2), x), box), x - 0.1 - 0.2, 1e-6) << "x " << x;
+  }
+}
+
+TEST(PrimitiveSignedDistance, FortyFiveDegreeBoxAgainstEveryShape) {
+  // A 0.4 m cube turned 45 degrees about z puts a vertical edge on the x axis at 0.2 * sqrt(2).
+  const double edge = 0.2 * std::sqrt(2.0);
+  const Primitive turned = at(Shape::box(0.4, 0.4, 0.4), 0.0, 0.0, 0.0, M_PI / 4);
+  const double r = 0.05;
+  for (double x : {edge + 0.1, edge + 0.03, edge, edge - 0.02, edge - 0.06}) {
+    // Signed distance from the centre line to the box in the xy plane, minus the radius.
+    const double centre = x >= edge ? x - edge : -(edge - x) / std::sqrt(2.0);
+    for (const Shape& shape : {Shape::sphere(r), Shape::capsule(r, 0.2), Shape::cylinder(r, 0.2)}) {
+      Eigen::Vector3d pa, pb;
+      const double d = primitiveSignedDistance(at(shape, x), turned, &pa, &pb);
+      EXPECT_NEAR(d, centre - r, 2e-4) << shapeTypeName(shape.type) << " x " << x;
+      EXPECT_NEAR((pa - pb).norm(), std::abs(d), 2e-4);
+    }
+    const double box_face = x - 0.05;  // an axis-aligned 0.1 m box's face towards the edge
+    const double expected_box = box_face >= edge ? box_face - edge : -std::min(edge - box_face, x + 0.05 - 0.0);
+    if (box_face >= edge) {
+      EXPECT_NEAR(primitiveSignedDistance(at(Shape::box(0.1, 0.1, 0.2), x), turned), expected_box, 2e-4) << "box x " << x;
+    } else {
+      EXPECT_LT(primitiveSignedDistance(at(Shape::box(0.1, 0.1, 0.2), x), turned), 0.0) << "box x " << x;
+    }
+  }
+}
+
+TEST(CollisionModel, SliderDistanceAndGradientAreAnalytic) {
+  WorldObject wall{"wall", Shape::box(0.2, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  wall.pose.translation().x() = 1.0;  // faces at x = 0.9 and 1.1
+  const CollisionModel model(slider(), {wall});
+  for (double x : {0.0, 0.5, 0.75, 0.85, 0.95}) {
+    const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, x);
+    const auto distances = model.signedDistances(q, 10.0);
+    ASSERT_EQ(distances.size(), 1u);
+    EXPECT_NEAR(distances[0].distance, 0.9 - x - 0.1, 1e-6);
+    EXPECT_NEAR(distances[0].gradient[0], -1.0, 1e-6);
+    EXPECT_NEAR(distances[0].normal.x(), -1.0, 1e-6);
+    EXPECT_EQ(model.inCollision(q), 0.9 - x - 0.1 < 0.0);
+  }
+  EXPECT_TRUE(model.signedDistances(Eigen::VectorXd::Zero(1), 0.5).empty());
+  EXPECT_DOUBLE_EQ(model.minimumDistance(Eigen::VectorXd::Zero(1), 0.5), 0.5);
+}
+
+TEST(CollisionModel, FetchGradientsMatchFiniteDifferences) {
+  const auto robot = test::fetch();
+  WorldObject table{"table", Shape::box(0.8, 1.2, 0.05), Eigen::Isometry3d::Identity()};
+  table.pose.translation() = Eigen::Vector3d(0.9, 0.0, 0.7);
+  WorldObject can{"can", Shape::cylinder(0.04, 0.15), Eigen::Isometry3d::Identity()};
+  can.pose.translation() = Eigen::Vector3d(0.75, 0.1, 0.8);
+  const CollisionModel model(robot, {table, can});
+  std::mt19937_64 generator(4);
+  int checked = 0;
+  for (int trial = 0; trial < 200 && checked < 60; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    for (const auto& entry : model.signedDistances(q, 0.1)) {
+      if (std::abs(entry.distance) < 1e-3) continue;  // the gradient jumps where the contact flips
+      const double h = 1e-5;
+      auto distanceAt = [&](const Eigen::VectorXd& config) {
+        double best = NAN, gap = INFINITY;
+        for (const auto& other : model.signedDistances(config, 1.0, false)) {
+          if (other.link != entry.link || other.object != entry.object || other.other_link != entry.other_link) continue;
+          const double moved = (other.point - entry.point).norm();
+          if (moved < gap) gap = moved, best = other.distance;
+        }
+        return best;
+      };
+      for (int j = 0; j < robot->dof(); ++j) {
+        Eigen::VectorXd plus = q, minus = q;
+        plus[j] += h;
+        minus[j] -= h;
+        const double numeric = (distanceAt(plus) - distanceAt(minus)) / (2 * h);
+        EXPECT_NEAR(entry.gradient[j], numeric, 2e-3) << "link " << robot->links()[entry.link].name << " joint " << j
+                                                       << " distance " << entry.distance;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 20);
+}
+
+TEST(CollisionModel, BatchEqualsSingleQueries) {
+  const auto robot = test::fetch();
+  WorldObject shelf{"shelf", Shape::box(0.4, 1.0, 0.02), Eigen::Isometry3d::Identity()};
+  shelf.pose.translation() = Eigen::Vector3d(0.8, 0.0, 1.0);
+  const CollisionModel model(robot, {shelf});
+  std::mt19937_64 generator(5);
+  Eigen::MatrixXd trajectory(20, robot->dof());
+  for (int row = 0; row < trajectory.rows(); ++row) trajectory.row(row) = test::randomConfiguration(*robot, generator);
+  const auto flags = model.inCollisionBatch(trajectory);
+  const auto distances = model.signedDistancesBatch(trajectory, 0.05);
+  for (int row = 0; row < trajectory.rows(); ++row) {
+    const Eigen::VectorXd q = trajectory.row(row).transpose();
+    EXPECT_EQ(flags[row], model.inCollision(q));
+    EXPECT_EQ(distances[row].size(), model.signedDistances(q, 0.05).size());
+    // Colliding exactly when some pair has non-positive signed distance.
+    bool touching = false;
+    for (const auto& entry : distances[row]) touching |= entry.distance <= 0.0;
+    EXPECT_EQ(flags[row], touching) << "row " << row;
+  }
+}
+
+TEST(CollisionModel, RejectsDuplicateIdsAndBadShapes) {
+  WorldObject a{"a", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
+  EXPECT_THROW(CollisionModel(slider(), {a, a}), InvalidInput);
+  WorldObject bad{"bad", Shape::box(0.1, -0.1, 0.1), Eigen::Isometry3d::Identity()};
+  EXPECT_THROW(CollisionModel(slider(), {bad}), InvalidInput);
+  const CollisionModel model(slider(), {a});
+  EXPECT_THROW(model.inCollision(Eigen::VectorXd::Zero(3)), InvalidInput);
+  EXPECT_THROW(model.objectIndex("nope"), InvalidInput);
+}

@@ -1,0 +1,66 @@
+#include <gtest/gtest.h>
+
+#include "support.hpp"
+#include "vgc/errors.hpp"
+#include "vgc/inverse_kinematics.hpp"
+#include "vgc/kinematics.hpp"
+
+using namespace vgc;
+
+TEST(InverseKinematics, ReachesReachablePosesWithinLimitsAndDistinct) {
+  const auto robot = test::fetch();
+  const int gripper = robot->linkIndex("gripper_link");
+  const auto& joints = robot->group("arm_with_torso");
+  std::mt19937_64 generator(3);
+  IkOptions options;
+  options.seed = 11;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd truth = test::randomConfiguration(*robot, generator);
+    const Eigen::Isometry3d target = linkPose(*robot, truth, gripper);
+    const IkResult result = solveIk(*robot, joints, gripper, target, robot->namedConfiguration("tuck"), options);
+    ASSERT_TRUE(result.success()) << "trial " << trial;
+    for (std::size_t i = 0; i < result.solutions.size(); ++i) {
+      const auto& q = result.solutions[i];
+      const auto error = poseError(linkPose(*robot, q, gripper), target);
+      EXPECT_LT(error.head<3>().norm(), options.position_tolerance);
+      EXPECT_LT(error.tail<3>().norm(), options.orientation_tolerance);
+      EXPECT_TRUE(robot->withinLimits(q, 1e-12));
+      for (std::size_t k = 0; k < i; ++k) {
+        EXPECT_GE((q - result.solutions[k]).cwiseAbs().maxCoeff(), options.distinct_tolerance);
+      }
+    }
+  }
+}
+
+TEST(InverseKinematics, SameSeedSameSolutions) {
+  const auto robot = test::fetch();
+  const int gripper = robot->linkIndex("gripper_link");
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.translation() = Eigen::Vector3d(0.7, 0.1, 0.9);
+  IkOptions options;
+  options.seed = 5;
+  const auto a = solveIk(*robot, robot->group("arm"), gripper, target, robot->namedConfiguration("tuck"), options);
+  const auto b = solveIk(*robot, robot->group("arm"), gripper, target, robot->namedConfiguration("tuck"), options);
+  ASSERT_EQ(a.solutions.size(), b.solutions.size());
+  for (std::size_t i = 0; i < a.solutions.size(); ++i) EXPECT_EQ(a.solutions[i], b.solutions[i]);
+}
+
+TEST(InverseKinematics, UnreachablePoseFails) {
+  const auto robot = test::fetch();
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.translation() = Eigen::Vector3d(3.0, 0.0, 1.0);
+  IkOptions options;
+  options.max_attempts = 5;
+  const auto result = solveIk(*robot, robot->group("arm"), robot->linkIndex("gripper_link"), target,
+                              robot->namedConfiguration("tuck"), options);
+  EXPECT_FALSE(result.success());
+  EXPECT_EQ(result.attempts, 5);
+}
+
+TEST(InverseKinematics, RejectsBadArguments) {
+  const auto robot = test::fetch();
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.translation().x() = NAN;
+  EXPECT_THROW(solveIk(*robot, robot->group("arm"), 1, target, robot->defaultConfiguration()), InvalidInput);
+  EXPECT_THROW(solveIk(*robot, {}, 1, Eigen::Isometry3d::Identity(), robot->defaultConfiguration()), InvalidInput);
+}

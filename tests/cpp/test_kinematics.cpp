@@ -1,0 +1,74 @@
+#include <gtest/gtest.h>
+
+#include <kdl/treefksolverpos_recursive.hpp>
+#include <kdl/treejnttojacsolver.hpp>
+
+#include "support.hpp"
+#include "vgc/kinematics.hpp"
+
+using namespace vgc;
+
+TEST(Kinematics, ZeroConfigurationMatchesTheSummedOffsets) {
+  const auto robot = test::fetch();
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(robot->dof());
+  const double torso = 0.2;
+  q[robot->jointIndex("torso_lift_joint")] = torso;
+  const Eigen::Isometry3d gripper = linkPose(*robot, q, robot->linkIndex("gripper_link"));
+  // At zero the arm is straight along x: the joint offsets of the reference URDF add up.
+  const double x = -0.086875 + 0.119525 + 0.117 + 0.219 + 0.133 + 0.197 + 0.1245 + 0.1385 + 0.16645;
+  const double z = 0.37743 + torso + 0.34858 + 0.06;
+  EXPECT_NEAR(gripper.translation().x(), x, 1e-9);
+  EXPECT_NEAR(gripper.translation().y(), 0.0, 1e-9);
+  EXPECT_NEAR(gripper.translation().z(), z, 1e-9);
+  EXPECT_TRUE(gripper.linear().isIdentity(1e-9));
+}
+
+TEST(Kinematics, MatchesKdlTreeSolver) {
+  const auto robot = test::fetch();
+  KDL::TreeFkSolverPos_recursive solver(robot->tree());
+  std::mt19937_64 generator(1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    const auto poses = linkPoses(*robot, q);
+    // KDL orders tree joints by its own traversal: map them by the segment's joint name.
+    KDL::JntArray kdl_q(robot->tree().getNrOfJoints());
+    for (const auto& [name, element] : robot->tree().getSegments()) {
+      const auto& segment = element.segment;
+      if (segment.getJoint().getType() == KDL::Joint::None) continue;
+      kdl_q(element.q_nr) = q[robot->jointIndex(segment.getJoint().getName())];
+    }
+    for (std::size_t i = 1; i < robot->links().size(); ++i) {
+      KDL::Frame frame;
+      ASSERT_GE(solver.JntToCart(kdl_q, frame, robot->links()[i].name), 0);
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_NEAR(poses[i].translation()[r], frame.p[r], 1e-12);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(poses[i].linear()(r, c), frame.M(r, c), 1e-12);
+      }
+    }
+  }
+}
+
+TEST(Kinematics, JacobianMatchesFiniteDifferences) {
+  const auto robot = test::fetch();
+  std::mt19937_64 generator(2);
+  const Eigen::Vector3d point(0.03, -0.02, 0.05);
+  for (const char* name : {"gripper_link", "elbow_flex_link", "l_gripper_finger_link"}) {
+    const int link = robot->linkIndex(name);
+    for (int trial = 0; trial < 10; ++trial) {
+      const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+      const Jacobian analytic = jacobian(*robot, q, link, point);
+      const double h = 1e-6;
+      for (int j = 0; j < robot->dof(); ++j) {
+        Eigen::VectorXd plus = q, minus = q;
+        plus[j] += h;
+        minus[j] -= h;
+        const Eigen::Isometry3d pp = linkPose(*robot, plus, link), pm = linkPose(*robot, minus, link);
+        const Eigen::Vector3d linear = (pp * point - pm * point) / (2 * h);
+        const Eigen::AngleAxisd rotation(pp.linear() * pm.linear().transpose());
+        const Eigen::Vector3d angular = rotation.angle() * rotation.axis() / (2 * h);
+        EXPECT_LT((analytic.block<3, 1>(0, j) - linear).norm(), 1e-7) << name << " joint " << j;
+        EXPECT_LT((analytic.block<3, 1>(3, j) - angular).norm(), 1e-7) << name << " joint " << j;
+      }
+    }
+  }
+}

@@ -1,0 +1,82 @@
+#include <gtest/gtest.h>
+
+#include "support.hpp"
+#include "vgc/errors.hpp"
+
+using namespace vgc;
+
+namespace {
+
+std::string twoLinkUrdf(const std::string& joint_extra, const std::string& link_extra = "") {
+  return R"(<robot name="r"><link name="a"/><link name="b">)" + link_extra +
+         R"(</link><joint name="j" type="revolute"><parent link="a"/><child link="b"/>)" + joint_extra +
+         R"(<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
+}
+
+void expectInvalid(const std::string& urdf, const std::string& field_part) {
+  try {
+    RobotModel::fromUrdf(urdf, "", "test.urdf");
+    FAIL() << "accepted: " << urdf;
+  } catch (const InvalidInput& error) {
+    EXPECT_EQ(error.source(), "test.urdf");
+    EXPECT_NE(error.field().find(field_part), std::string::npos) << error.what();
+  }
+}
+
+}  // namespace
+
+TEST(RobotModel, FetchJointsGroupsAndNamedConfigurations) {
+  const auto robot = test::fetch();
+  EXPECT_EQ(robot->dof(), 8);
+  EXPECT_EQ(robot->group("arm").size(), 7u);
+  EXPECT_EQ(robot->group("arm_with_torso").size(), 8u);
+  EXPECT_EQ(robot->joints()[robot->jointIndex("torso_lift_joint")].type, JointType::Prismatic);
+  for (const char* roll : {"upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"}) {
+    EXPECT_EQ(robot->joints()[robot->jointIndex(roll)].type, JointType::Continuous) << roll;
+  }
+  EXPECT_NO_THROW(robot->linkIndex("gripper_link"));
+  const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
+  EXPECT_DOUBLE_EQ(tuck[robot->jointIndex("torso_lift_joint")], 0.1);
+  EXPECT_DOUBLE_EQ(tuck[robot->jointIndex("elbow_flex_joint")], 1.72);
+  EXPECT_TRUE(robot->withinLimits(tuck));
+  EXPECT_TRUE(robot->knowsJoint("l_wheel_joint"));   // passive joint of the SRDF
+  EXPECT_TRUE(robot->knowsJoint("head_pan_joint"));  // fixed in this model
+  EXPECT_FALSE(robot->knowsJoint("no_such_joint"));
+}
+
+TEST(RobotModel, AdjacentLinksAreAllowed) {
+  const auto robot = test::fetch();
+  EXPECT_TRUE(robot->isCollisionAllowed(robot->linkIndex("wrist_roll_link"), robot->linkIndex("gripper_link")));
+  EXPECT_TRUE(robot->isCollisionAllowed(robot->linkIndex("shoulder_pan_link"), robot->linkIndex("torso_lift_link")));
+}
+
+TEST(RobotModel, EveryMeshLinkHasPrimitives) {
+  const auto robot = test::fetch();
+  for (const char* name : {"base_link", "torso_lift_link", "shoulder_pan_link", "shoulder_lift_link",
+                           "upperarm_roll_link", "elbow_flex_link", "forearm_roll_link", "wrist_flex_link",
+                           "wrist_roll_link", "gripper_link", "l_gripper_finger_link", "r_gripper_finger_link"}) {
+    EXPECT_FALSE(robot->links()[robot->linkIndex(name)].collision.empty()) << name;
+  }
+}
+
+TEST(RobotModel, BadUrdfNamesTheField) {
+  expectInvalid("<robot name='r'><link name='a'>", "xml");
+  expectInvalid("<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child link='zz'/></joint></robot>",
+                "joint j child");
+  expectInvalid(twoLinkUrdf("<axis xyz='0 0 0'/>"), "joint j axis");
+  expectInvalid(twoLinkUrdf("", "<collision><geometry><mesh filename='x.stl'/></geometry></collision>"), "link b collision 0");
+  expectInvalid(twoLinkUrdf("", "<collision><geometry><sphere radius='-1'/></geometry></collision>"), "link b collision 0");
+  expectInvalid(
+      "<robot name='r'><link name='a'/><link name='b'/>"
+      "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
+      "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint></robot>",
+      "link");
+}
+
+TEST(RobotModel, UrdfWithoutSrdfGetsOneGroupOfAllJoints) {
+  const RobotModel robot = RobotModel::fromUrdf(twoLinkUrdf("<axis xyz='0 0 1'/>"));
+  EXPECT_EQ(robot.group("all").size(), 1u);
+  EXPECT_THROW(robot.group("arm"), InvalidInput);
+  EXPECT_THROW(robot.checkConfiguration(Eigen::VectorXd::Constant(1, NAN)), InvalidInput);
+  EXPECT_THROW(robot.checkConfiguration(Eigen::VectorXd::Zero(2)), InvalidInput);
+}
