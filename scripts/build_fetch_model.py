@@ -18,7 +18,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from stl import read_stl_triangles  # noqa: E402
 
-MARGIN = 0.001  # metres added to every fitted primitive, so rounding never uncovers a vertex
+# Metres added to every fitted primitive. Negative: vertices may lie up to 4 mm outside (the
+# model's contract allows 5 mm), which keeps the arm links from swelling at joint housings.
+MARGIN = -0.004
+ALLOWED_OUTSIDE = 0.005
+# The gripper makes the grasp: its primitives enclose every vertex, with a 1 mm margin.
+CONTACT_LINKS = {"gripper_link", "l_gripper_finger_link", "r_gripper_finger_link"}
+CONTACT_MARGIN = 0.001
+SPLIT_GAIN = 0.85  # a second primitive must cut the volume to this fraction; each costs queries
 CONTINUOUS_JOINTS = {"upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"}
 AXES = np.eye(3)
 
@@ -67,21 +74,24 @@ def frame_for_axis(axis: int) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def fit_box(points):
-    low, high = points.min(0) - MARGIN, points.max(0) + MARGIN
+def fit_box(points, margin):
+    # A corner vertex can lie outside along all three axes at once.
+    margin = margin / math.sqrt(3) if margin < 0 else margin
+    low, high = points.min(0) - margin, points.max(0) + margin
     size = high - low
     return {"type": "box", "size": size, "xyz": (low + high) / 2, "rotation": np.eye(3)}, float(np.prod(size))
 
 
-def fit_round(points, axis, capsule):
+def fit_round(points, axis, capsule, margin):
     rotation = frame_for_axis(axis)
     local = points @ rotation  # coordinates in the primitive frame, z along the axis
     center2, radius = min_enclosing_circle(local[:, :2])
     radial = np.linalg.norm(local[:, :2] - center2, axis=1)
     height = local[:, 2]
+    margin = margin / math.sqrt(2) if margin < 0 and not capsule else margin  # rim: radially and axially
     best = None
     for scale in np.linspace(1.0, 1.6, 25) if capsule else [1.0]:
-        r = radius * scale + MARGIN
+        r = radius * scale + margin
         if capsule:
             reach = np.sqrt(np.maximum(r**2 - radial**2, 0.0))
             low, high = float(np.max(height - reach)), float(np.min(height + reach))
@@ -91,7 +101,7 @@ def fit_round(points, axis, capsule):
             length = high - low
             volume = math.pi * r**2 * length + 4 / 3 * math.pi * r**3
         else:
-            low, high = float(height.min()) - MARGIN, float(height.max()) + MARGIN
+            low, high = float(height.min()) - margin, float(height.max()) + margin
             length = high - low
             volume = math.pi * r**2 * length
         if best is None or volume < best[1]:
@@ -101,11 +111,11 @@ def fit_round(points, axis, capsule):
     return best
 
 
-def fit_single(points):
-    candidates = [fit_box(points)]
+def fit_single(points, margin):
+    candidates = [fit_box(points, margin)]
     for axis in range(3):
-        candidates.append(fit_round(points, axis, capsule=True))
-        candidates.append(fit_round(points, axis, capsule=False))
+        candidates.append(fit_round(points, axis, True, margin))
+        candidates.append(fit_round(points, axis, False, margin))
     return min(candidates, key=lambda c: c[1])
 
 
@@ -127,36 +137,37 @@ def split_points(triangles, axis, cut):
     return lower, upper
 
 
-def fit_link(triangles):
+def fit_link(triangles, margin, allow_split):
     """Best of one primitive or two (the surface split by a plane normal to a link axis).
 
-    A second primitive is used only where it saves at least a third of the volume: every
+    A second primitive is used only where it saves SPLIT_GAIN of the volume: every
     primitive costs collision queries at every waypoint.
     """
     points = np.unique(triangles.reshape(-1, 3), axis=0)
-    best_shapes, best_volume = fit_single(points)
+    best_shapes, best_volume = fit_single(points, margin)
     best_shapes = [best_shapes]
     single_volume = best_volume
-    for axis, fraction in itertools.product(range(3), np.linspace(0.2, 0.8, 13)):
+    for axis, fraction in itertools.product(range(3), np.linspace(0.2, 0.8, 13) if allow_split else []):
         lower, upper = split_points(triangles, axis, np.quantile(points[:, axis], fraction))
         if len(lower) < 4 or len(upper) < 4:
             continue
-        (a, va), (b, vb) = fit_single(lower), fit_single(upper)
-        if va + vb < min(best_volume, 0.67 * single_volume):
+        (a, va), (b, vb) = fit_single(lower, margin), fit_single(upper, margin)
+        if va + vb < min(best_volume, SPLIT_GAIN * single_volume):
             best_shapes, best_volume = [a, b], va + vb
     return best_shapes, best_volume
 
 
-def contains(shape, points):
+def outside_distance(shape, points):
+    """How far each point lies outside the primitive (0 inside)."""
     local = (points - shape["xyz"]) @ shape["rotation"]
     if shape["type"] == "box":
-        return np.all(np.abs(local) <= shape["size"] / 2 + 1e-9, axis=1)
+        return np.linalg.norm(np.maximum(np.abs(local) - shape["size"] / 2, 0.0), axis=1)
     radial = np.linalg.norm(local[:, :2], axis=1)
     half = shape["length"] / 2
     if shape["type"] == "cylinder":
-        return (radial <= shape["radius"] + 1e-9) & (np.abs(local[:, 2]) <= half + 1e-9)
+        return np.hypot(np.maximum(radial - shape["radius"], 0.0), np.maximum(np.abs(local[:, 2]) - half, 0.0))
     axial = np.clip(local[:, 2], -half, half)
-    return np.hypot(radial, local[:, 2] - axial) <= shape["radius"] + 1e-9
+    return np.maximum(np.hypot(radial, local[:, 2] - axial) - shape["radius"], 0.0)
 
 
 def rpy_from_rotation(r):
@@ -206,12 +217,13 @@ def main():
             mesh_file = args.reference / mesh.get("filename").removeprefix("package://")
             triangles = read_stl_triangles(mesh_file) + offset
             points = np.unique(triangles.reshape(-1, 3), axis=0)
-            shapes, volume = fit_link(triangles)
-            covered = np.zeros(len(points), dtype=bool)
+            small = link.get("name") in CONTACT_LINKS
+            shapes, volume = fit_link(triangles, CONTACT_MARGIN if small else MARGIN, allow_split=not small)
+            outside = np.full(len(points), np.inf)
             for index, shape in enumerate(shapes):
-                covered |= contains(shape, points)
+                outside = np.minimum(outside, outside_distance(shape, points))
                 link.append(collision_element(shape, f"{link.get('name')}_{shape['type']}_{index}"))
-            assert covered.all(), link.get("name")
+            assert outside.max() <= ALLOWED_OUTSIDE, link.get("name")
             hull = ", ".join(s["type"] for s in shapes)
             print(f"{link.get('name'):28s} {len(points):4d} vertices -> {hull} ({volume * 1e3:.2f} L)")
     for joint in root.findall("joint"):

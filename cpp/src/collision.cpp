@@ -21,6 +21,8 @@ using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;
 /// GJK convergence tolerance (m): FCL's default of 1e-6 leaves distances too noisy to
 /// difference for gradients.
 constexpr double kGjkTolerance = 1e-10;
+/// Below this separation (m) the pair is treated as in contact and measured by penetration.
+constexpr double kContactTolerance = 1e-9;
 
 Geometry makeGeometry(const Shape& shape) {
   switch (shape.type) {
@@ -44,47 +46,36 @@ bool collide(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const
   return result.isCollision();
 }
 
-/// Signed distance with witness points. FCL's libccd solver (its GST_INDEP solver aborts the
-/// process on some penetrating box-capsule pairs). Its answer is checked for a consistent
-/// sign and witness points; where inconsistent, penetration comes from FCL's contact (EPA) and
-/// separation from plain GJK distance.
+/// Signed distance with witness points, avoiding FCL 0.7's signed-distance paths: GST_INDEP
+/// aborts on some penetrating box-capsule pairs, and libccd's EPA (behind
+/// `enable_signed_distance`) trips an assertion on coplanar box faces, e.g. a box at exactly
+/// 45 degrees. Separation comes from plain GJK distance (or FCL's analytic pair formulas);
+/// penetration from FCL's contact query (analytic for box-box and spheres, MPR otherwise).
 double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const fcl::CollisionGeometryd& b,
                       const fcl::Transform3d& tb, Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
-  fcl::DistanceRequestd request(true, true);
-  request.gjk_solver_type = fcl::GST_LIBCCD;
+  fcl::DistanceRequestd request(true, false);
   request.distance_tolerance = kGjkTolerance;
   fcl::DistanceResultd result;
   fcl::distance(&a, ta, &b, tb, request, result);
-  double distance = result.min_distance;
-  point_a = result.nearest_points[0];
-  point_b = result.nearest_points[1];
-  const double gap = (point_a - point_b).norm();
-  constexpr double kTolerance = 1e-4;
-  const bool consistent = std::isfinite(distance) && std::abs(gap - std::abs(distance)) < kTolerance;
-  const bool colliding = collide(a, ta, b, tb);
-  const bool sign_agrees = colliding ? distance < kTolerance : distance > -kTolerance;
-  if (consistent && sign_agrees) return distance;
-  if (colliding) {
-    fcl::CollisionRequestd contact_request(1, true);
-    fcl::CollisionResultd contact_result;
-    fcl::collide(&a, ta, &b, tb, contact_request, contact_result);
-    if (contact_result.numContacts() > 0) {
-      const auto& contact = contact_result.getContact(0);
-      // FCL's contact normal points from the first body into the second.
-      point_a = contact.pos + 0.5 * contact.penetration_depth * contact.normal;
-      point_b = contact.pos - 0.5 * contact.penetration_depth * contact.normal;
-      return -contact.penetration_depth;
-    }
-    point_a = point_b = result.nearest_points[0];
-    return 0.0;
+  if (result.min_distance > kContactTolerance) {
+    point_a = result.nearest_points[0];
+    point_b = result.nearest_points[1];
+    return result.min_distance;
   }
-  fcl::DistanceRequestd plain(true, false);
-  plain.distance_tolerance = kGjkTolerance;
-  fcl::DistanceResultd plain_result;
-  fcl::distance(&a, ta, &b, tb, plain, plain_result);
-  point_a = plain_result.nearest_points[0];
-  point_b = plain_result.nearest_points[1];
-  return plain_result.min_distance;
+  fcl::CollisionRequestd contact_request(1, true);
+  fcl::CollisionResultd contact_result;
+  fcl::collide(&a, ta, &b, tb, contact_request, contact_result);
+  if (contact_result.numContacts() == 0) {
+    // Touching within the tolerance but not overlapping.
+    point_a = result.nearest_points[0];
+    point_b = result.nearest_points[1];
+    return std::max(result.min_distance, 0.0);
+  }
+  const auto& contact = contact_result.getContact(0);
+  // FCL's contact normal points from the first body into the second; pos lies midway.
+  point_a = contact.pos + 0.5 * contact.penetration_depth * contact.normal;
+  point_b = contact.pos - 0.5 * contact.penetration_depth * contact.normal;
+  return -contact.penetration_depth;
 }
 
 fcl::Transform3d toFcl(const Eigen::Isometry3d& pose) {

@@ -72,8 +72,8 @@ class CollisionModel {
 
 /// @brief Signed distance between two posed primitives (m, negative in penetration), with witness points.
 ///
-/// FCL's libccd solver; the result is checked against FCL's boolean test and, where the two
-/// disagree, recomputed from the penetration contact (see docs/collision.md).
+/// Separated pairs use FCL's GJK distance; overlapping pairs FCL's penetration contact
+/// (see docs/collision.md for the FCL 0.7 solver paths this avoids).
 double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Vector3d* point_a = nullptr,
                                Eigen::Vector3d* point_b = nullptr);
 

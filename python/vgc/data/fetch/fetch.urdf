@@ -5,7 +5,7 @@
     <collision name="base_link_cylinder_0">
       <origin xyz="-0.000801 0.000073 0.179477" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <cylinder radius="0.288672" length="0.360171" />
+        <cylinder radius="0.284843" length="0.352514" />
       </geometry>
     </collision>
   </link>
@@ -13,7 +13,7 @@
     <collision name="torso_lift_link_box_0">
       <origin xyz="-0.070956 0.000013 0.314544" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.226104 0.342258 0.574010" />
+        <box size="0.219485 0.335639 0.567391" />
       </geometry>
     </collision>
   </link>
@@ -65,7 +65,7 @@
     <collision name="shoulder_pan_link_box_0">
       <origin xyz="0.062672 -0.011320 0.036181" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.231412 0.128377 0.170424" />
+        <box size="0.224793 0.121758 0.163806" />
       </geometry>
     </collision>
   </link>
@@ -81,7 +81,7 @@
     <collision name="shoulder_lift_link_box_0">
       <origin xyz="0.056075 0.009268 -0.000071" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.233929 0.124461 0.121974" />
+        <box size="0.227310 0.117842 0.115355" />
       </geometry>
     </collision>
   </link>
@@ -97,7 +97,7 @@
     <collision name="upperarm_roll_link_box_0">
       <origin xyz="0.068995 -0.009425 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.236033 0.124876 0.106872" />
+        <box size="0.229414 0.118258 0.100253" />
       </geometry>
     </collision>
   </link>
@@ -113,7 +113,7 @@
     <collision name="elbow_flex_link_box_0">
       <origin xyz="0.057016 0.009114 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.220049 0.124793 0.105835" />
+        <box size="0.213430 0.118174 0.099216" />
       </geometry>
     </collision>
   </link>
@@ -127,9 +127,15 @@
   </joint>
   <link name="forearm_roll_link">
     <collision name="forearm_roll_link_box_0">
-      <origin xyz="0.072232 -0.017571 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
+      <origin xyz="0.072232 -0.041111 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.210494 0.140870 0.106292" />
+        <box size="0.203875 0.087170 0.099673" />
+      </geometry>
+    </collision>
+    <collision name="forearm_roll_link_box_1">
+      <origin xyz="0.024656 0.028324 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
+      <geometry>
+        <box size="0.108724 0.042462 0.099673" />
       </geometry>
     </collision>
   </link>
@@ -145,7 +151,7 @@
     <collision name="wrist_flex_link_box_0">
       <origin xyz="0.032140 0.006365 -0.000010" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.170781 0.123254 0.105958" />
+        <box size="0.164162 0.116635 0.099339" />
       </geometry>
     </collision>
   </link>
@@ -159,9 +165,15 @@
   </joint>
   <link name="wrist_roll_link">
     <collision name="wrist_roll_link_cylinder_0">
-      <origin xyz="-0.001735 0.000121 0.000016" rpy="1.5707963268 -0.0000000000 1.5707963268" />
+      <origin xyz="-0.007619 0.000121 0.000016" rpy="1.5707963268 -0.0000000000 1.5707963268" />
       <geometry>
-        <cylinder radius="0.053831" length="0.044530" />
+        <cylinder radius="0.050003" length="0.025105" />
+      </geometry>
+    </collision>
+    <collision name="wrist_roll_link_cylinder_1">
+      <origin xyz="0.013646 -0.000100 -0.000016" rpy="1.5707963268 -0.0000000000 1.5707963268" />
+      <geometry>
+        <cylinder radius="0.048776" length="0.006111" />
       </geometry>
     </collision>
   </link>
@@ -227,7 +239,7 @@
     <collision name="torso_fixed_link_box_0">
       <origin xyz="-0.100176 0.000000 0.212368" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.138223 0.312700 0.463875" />
+        <box size="0.131604 0.306081 0.457256" />
       </geometry>
     </collision>
   </link>

@@ -1,0 +1,21 @@
+"""vgc: grasp-aware trajectory optimisation (variable grasp pose and commitment)."""
+
+from .errors import InvalidInputError, VgcError
+from .robot import load_fetch, load_robot
+from .scene import Scene, SceneObject
+from .scene_io import PlanRequest, builtin_scene_names, load_request, load_scene
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "InvalidInputError",
+    "PlanRequest",
+    "Scene",
+    "SceneObject",
+    "VgcError",
+    "builtin_scene_names",
+    "load_fetch",
+    "load_request",
+    "load_robot",
+    "load_scene",
+]

@@ -1,0 +1,147 @@
+"""The in-memory scene: a robot, its start configuration and primitive objects in the robot base frame."""
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from . import _core
+from .robot import RobotModel
+
+OBJECT_TYPES = ("box", "cylinder", "sphere")
+# Number of MoveIt dimensions per type: box [x, y, z], cylinder [height, radius], sphere [radius].
+DIMENSION_COUNT = {"box": 3, "cylinder": 2, "sphere": 1}
+
+
+def rotation_from_quaternion(q_xyzw) -> np.ndarray:
+    """3x3 rotation of a unit quaternion given x y z w."""
+    x, y, z, w = q_xyzw
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def quaternion_from_rotation(r) -> np.ndarray:
+    """Unit quaternion x y z w (w >= 0) of a 3x3 rotation."""
+    trace = np.trace(r)
+    if trace > 0:
+        s = 2.0 * np.sqrt(trace + 1.0)
+        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (r[j, i] + r[i, j]) / s
+        q[k] = (r[k, i] + r[i, k]) / s
+    q = np.array(q)
+    return q if q[3] >= 0 else -q
+
+
+def pose_matrix(position, quaternion_xyzw) -> np.ndarray:
+    """4x4 homogeneous transform from a position and a quaternion x y z w."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation_from_quaternion(quaternion_xyzw)
+    matrix[:3, 3] = position
+    return matrix
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """A primitive object. Dimensions follow MoveIt: box [x, y, z] full extents, cylinder
+    [height, radius] (axis along z), sphere [radius]; metres. The pose is in the robot base frame."""
+
+    id: str
+    type: str
+    dimensions: tuple
+    position: np.ndarray
+    quaternion_xyzw: np.ndarray
+
+    def shape(self) -> _core.Shape:
+        d = self.dimensions
+        if self.type == "box":
+            return _core.Shape.box(*d)
+        if self.type == "cylinder":
+            return _core.Shape.cylinder(d[1], d[0])
+        return _core.Shape.sphere(d[0])
+
+    @property
+    def pose(self) -> np.ndarray:
+        return pose_matrix(self.position, self.quaternion_xyzw)
+
+    def to_dict(self) -> dict:
+        return {
+            "id": self.id,
+            "type": self.type,
+            "dimensions": [float(v) for v in self.dimensions],
+            "pose": {
+                "position": [float(v) for v in self.position],
+                "quaternion_xyzw": [float(v) for v in self.quaternion_xyzw],
+            },
+        }
+
+
+@dataclass
+class Scene:
+    """A planning problem's world: robot, start configuration (all joints), group, objects, target."""
+
+    name: str
+    robot: RobotModel
+    robot_name: str
+    start: np.ndarray
+    group: str
+    objects: list[SceneObject]
+    target: str | None = None
+    source: str = ""
+    base_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+    def object(self, object_id: str) -> SceneObject:
+        for obj in self.objects:
+            if obj.id == object_id:
+                return obj
+        from .errors import invalid
+
+        raise invalid(self.source or self.name, "target", f"unknown object '{object_id}'")
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the planning group's joints, in group order."""
+        return [self.robot.joints[i].name for i in self.robot.group(self.group)]
+
+    @cached_property
+    def collision_model(self) -> _core.CollisionModel:
+        """FCL collision queries for this robot among this scene's objects."""
+        world = [_core.WorldObject(o.id, o.shape(), o.pose) for o in self.objects]
+        return _core.CollisionModel(self.robot, world)
+
+    def start_report(self, cutoff: float = 2.0) -> dict:
+        """Validity of the start: limits, collision and minimum clearance (with the closest pair)."""
+        model = self.collision_model
+        distances = model.signedDistances(self.start, cutoff, False)
+        closest = min(distances, key=lambda d: d.distance, default=None)
+        report = {
+            "start_valid": bool(self.robot.withinLimits(self.start, 1e-9) and not model.inCollision(self.start)),
+            "start_in_limits": bool(self.robot.withinLimits(self.start, 1e-9)),
+            "min_clearance": float(closest.distance) if closest else float(cutoff),
+            "closest_pair": None,
+        }
+        if closest is not None:
+            other = self.objects[closest.object].id if closest.object >= 0 else self.robot.links[closest.other_link].name
+            report["closest_pair"] = [self.robot.links[closest.link].name, other]
+        return report
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "source": self.source,
+            "robot": self.robot_name,
+            "group": self.group,
+            "target": self.target,
+            "start": {j.name: float(v) for j, v in zip(self.robot.joints, self.start, strict=True)},
+            "objects": [o.to_dict() for o in self.objects],
+        }

@@ -1,0 +1,268 @@
+"""Scene files: vgc's own YAML format (docs/scenes.md) and MoveIt PlanningScene / MotionPlanRequest YAML."""
+
+from dataclasses import dataclass, replace
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ._fields import Fields
+from .errors import invalid
+from .robot import RobotModel, load_robot, robot_by_name
+from .scene import DIMENSION_COUNT, OBJECT_TYPES, Scene, SceneObject, pose_matrix, quaternion_from_rotation
+
+SCENES_DIR = Path(str(resources.files("vgc") / "data" / "scenes"))
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """A MotionPlanRequest as vgc uses it: start joint values, an optional joint goal and the group."""
+
+    start: dict[str, float]
+    goal: dict[str, float] | None
+    group: str | None
+    source: str = ""
+
+
+def builtin_scene_names() -> list[str]:
+    """Names of the scenes shipped with vgc."""
+    return sorted(p.stem for p in SCENES_DIR.glob("*.yaml"))
+
+
+def read_yaml(path) -> object:
+    path = Path(path)
+    if not path.is_file():
+        raise invalid(path, "file", "no such file")
+    try:
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "yaml"
+        raise invalid(path, where, f"malformed YAML: {getattr(error, 'problem', error)}") from None
+    except UnicodeDecodeError:
+        raise invalid(path, "file", "not a text file") from None
+
+
+def load_scene(scene, request=None) -> Scene:
+    """A scene from a vgc scene file, a MoveIt PlanningScene YAML or a built-in name; a request
+    (MotionPlanRequest YAML) sets the start state and planning group."""
+    path = Path(scene)
+    if not path.is_file() and str(scene) in builtin_scene_names():
+        path = SCENES_DIR / f"{scene}.yaml"
+    data = read_yaml(path)
+    fields = Fields(path)
+    data = fields.mapping(data, "document")
+    if "vgc_scene" in data:
+        result = _read_vgc_scene(data, fields, path)
+    elif "world" in data or "robot_state" in data:
+        result = _read_planning_scene(data, fields, path)
+    else:
+        raise invalid(path, "document", "neither a vgc scene (key 'vgc_scene') nor a MoveIt PlanningScene (key 'world')")
+    if request is not None:
+        result = apply_request(result, load_request(request, result.robot))
+    return result
+
+
+def apply_request(scene: Scene, request: PlanRequest) -> Scene:
+    """The scene with the request's start state (over the scene's) and planning group."""
+    start = _joint_values(scene.robot, request.start, scene.start, Fields(request.source), "start_state.joint_state")
+    group = request.group or scene.group
+    _check_group(scene.robot, group, Fields(request.source), "group_name")
+    return replace(scene, start=start, group=group)
+
+
+def load_request(path, robot: RobotModel) -> PlanRequest:
+    """A MoveIt MotionPlanRequest YAML: start_state.joint_state, goal_constraints[0].joint_constraints, group_name."""
+    fields = Fields(path)
+    data = fields.mapping(read_yaml(path), "document")
+    start: dict[str, float] = {}
+    start_state = fields.get(data, "start_state", "", default={}, kind=dict)
+    joint_state = fields.get(start_state, "joint_state", "start_state", default={}, kind=dict)
+    if joint_state:
+        start = _joint_state(joint_state, fields, "start_state.joint_state")
+    goal = None
+    constraints = fields.get(data, "goal_constraints", "", default=[], kind=list)
+    if constraints:
+        first = fields.mapping(constraints[0], "goal_constraints[0]")
+        joints = fields.get(first, "joint_constraints", "goal_constraints[0]", default=[], kind=list)
+        goal = {}
+        for i, constraint in enumerate(joints):
+            field = f"goal_constraints[0].joint_constraints[{i}]"
+            constraint = fields.mapping(constraint, field)
+            name = fields.get(constraint, "joint_name", field, kind=str)
+            goal[name] = fields.number(fields.get(constraint, "position", field), f"{field}.position")
+            if not robot.knowsJoint(name):
+                raise invalid(path, f"{field}.joint_name", f"unknown joint '{name}'")
+        goal = goal or None
+    group = fields.get(data, "group_name", "", default=None)
+    if group is not None:
+        _check_group(robot, str(group), fields, "group_name")
+    for name in start:
+        if not robot.knowsJoint(name):
+            raise invalid(path, "start_state.joint_state.name", f"unknown joint '{name}'")
+    return PlanRequest(start=start, goal=goal, group=group, source=str(path))
+
+
+def _check_group(robot: RobotModel, group: str, fields: Fields, field: str) -> None:
+    if group not in robot.groupNames():
+        raise fields.error(field, f"unknown planning group '{group}' (known: {', '.join(robot.groupNames())})")
+
+
+def _joint_state(joint_state: dict, fields: Fields, field: str) -> dict[str, float]:
+    names = fields.get(joint_state, "name", field, default=[], kind=list)
+    positions = fields.get(joint_state, "position", field, default=[], kind=list)
+    if len(names) != len(positions):
+        raise fields.error(f"{field}.position", f"{len(positions)} positions for {len(names)} names")
+    values = {}
+    for i, (name, position) in enumerate(zip(names, positions, strict=True)):
+        if not isinstance(name, str) or not name:
+            raise fields.error(f"{field}.name[{i}]", "expected a joint name")
+        if name in values:
+            raise fields.error(f"{field}.name[{i}]", f"duplicate joint '{name}'")
+        values[name] = fields.number(position, f"{field}.position[{i}]")
+    return values
+
+
+def _joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fields, field: str) -> np.ndarray:
+    """`base` with `values` applied; joints fixed in the model or passive are ignored; limits checked."""
+    q = np.array(base, dtype=float)
+    movable = {j.name: i for i, j in enumerate(robot.joints)}
+    for name, value in values.items():
+        if not robot.knowsJoint(name):
+            raise fields.error(f"{field}.{name}", f"unknown joint '{name}'")
+        if name in movable:
+            q[movable[name]] = value
+    for i, joint in enumerate(robot.joints):
+        if not joint.lower - 1e-9 <= q[i] <= joint.upper + 1e-9:
+            raise fields.error(f"{field}.{joint.name}", f"{q[i]} is outside the limits [{joint.lower}, {joint.upper}]")
+    return q
+
+
+def _read_pose(data: dict, fields: Fields, field: str, orientation_key: str) -> tuple[np.ndarray, np.ndarray]:
+    pose = fields.mapping(data, field)
+    position = fields.vector(fields.get(pose, "position", field), f"{field}.position", 3)
+    quaternion = fields.quaternion(fields.get(pose, orientation_key, field), f"{field}.{orientation_key}")
+    return position, quaternion
+
+
+def _make_object(object_id, kind, dimensions, position, quaternion, base_from_frame, fields, field) -> SceneObject:
+    if kind not in OBJECT_TYPES:
+        raise fields.error(f"{field}.type", f"unknown type '{kind}' (one of {', '.join(OBJECT_TYPES)})")
+    dims = fields.positive_vector(dimensions, f"{field}.dimensions", DIMENSION_COUNT[kind])
+    pose = base_from_frame @ pose_matrix(position, quaternion)
+    return SceneObject(object_id, kind, tuple(dims), pose[:3, 3], quaternion_from_rotation(pose[:3, :3]))
+
+
+def _unique(objects: list[SceneObject], fields: Fields, field: str) -> list[SceneObject]:
+    seen = set()
+    for i, obj in enumerate(objects):
+        if obj.id in seen:
+            raise fields.error(f"{field}[{i}].id", f"duplicate object id '{obj.id}'")
+        seen.add(obj.id)
+    return objects
+
+
+def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
+    version = data["vgc_scene"]
+    if version != FORMAT_VERSION:
+        raise fields.error("vgc_scene", f"unsupported format version {version!r} (this vgc reads {FORMAT_VERSION})")
+    robot_entry = fields.get(data, "robot", "", default="fetch")
+    if isinstance(robot_entry, str):
+        robot_name, robot = robot_entry, robot_by_name(robot_entry, str(path))
+    else:
+        robot_entry = fields.mapping(robot_entry, "robot")
+        urdf = path.parent / fields.get(robot_entry, "urdf", "robot", kind=str)
+        srdf = robot_entry.get("srdf")
+        robot_name, robot = urdf.stem, load_robot(urdf, None if srdf is None else path.parent / srdf)
+    world_from_base = np.eye(4)
+    if "base_pose" in data:
+        position, quaternion = _read_pose(data["base_pose"], fields, "base_pose", "quaternion_xyzw")
+        world_from_base = pose_matrix(position, quaternion)
+    base_from_world = np.linalg.inv(world_from_base)
+    objects = []
+    for i, entry in enumerate(fields.get(data, "objects", "", default=[], kind=list)):
+        field = f"objects[{i}]"
+        entry = fields.mapping(entry, field)
+        object_id = str(fields.get(entry, "id", field, kind=str))
+        position, quaternion = _read_pose(fields.get(entry, "pose", field), fields, f"{field}.pose", "quaternion_xyzw")
+        kind = fields.get(entry, "type", field, kind=str)
+        dimensions = fields.get(entry, "dimensions", field)
+        objects.append(_make_object(object_id, kind, dimensions, position, quaternion, base_from_world, fields, field))
+    _unique(objects, fields, "objects")
+    group = str(fields.get(data, "group", "", default="arm_with_torso" if "arm_with_torso" in robot.groupNames() else robot.groupNames()[0]))
+    _check_group(robot, group, fields, "group")
+    start_entry = fields.get(data, "start", "", default=None)
+    if start_entry is None:
+        start = robot.defaultConfiguration()
+    elif isinstance(start_entry, str):
+        if start_entry not in robot.namedConfigurationNames():
+            raise fields.error("start", f"unknown named configuration '{start_entry}'")
+        start = robot.namedConfiguration(start_entry)
+    else:
+        values = {str(k): fields.number(v, f"start.{k}") for k, v in fields.mapping(start_entry, "start").items()}
+        start = _joint_values(robot, values, robot.defaultConfiguration(), fields, "start")
+    target = fields.get(data, "target", "", default=None)
+    scene = Scene(
+        name=str(fields.get(data, "name", "", default=path.stem)),
+        robot=robot,
+        robot_name=robot_name,
+        start=np.asarray(start, dtype=float),
+        group=group,
+        objects=objects,
+        target=None if target is None else str(target),
+        source=str(path),
+        base_pose=world_from_base,
+    )
+    if scene.target is not None and scene.target not in {o.id for o in objects}:
+        raise fields.error("target", f"unknown object '{scene.target}'")
+    return scene
+
+
+def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
+    robot = robot_by_name("fetch", str(path))
+    root = robot.links[0].name
+    world = fields.get(data, "world", "", default={}, kind=dict)
+    objects = []
+    for i, entry in enumerate(fields.get(world, "collision_objects", "world", default=[], kind=list)):
+        field = f"world.collision_objects[{i}]"
+        entry = fields.mapping(entry, field)
+        object_id = str(fields.get(entry, "id", field, kind=str))
+        header = fields.get(entry, "header", field, default={}, kind=dict)
+        frame = header.get("frame_id", root) or root
+        if frame not in (root, "/" + root):
+            raise fields.error(f"{field}.header.frame_id", f"unknown frame '{frame}' (objects must be in '{root}')")
+        if entry.get("meshes") or entry.get("planes"):
+            raise fields.error(f"{field}.meshes", "only primitive objects are supported")
+        object_frame = np.eye(4)
+        if "pose" in entry:
+            object_frame = pose_matrix(*_read_pose(entry["pose"], fields, f"{field}.pose", "orientation"))
+        primitives = fields.get(entry, "primitives", field, kind=list)
+        poses = fields.get(entry, "primitive_poses", field, kind=list)
+        if len(primitives) != len(poses):
+            raise fields.error(f"{field}.primitive_poses", f"{len(poses)} poses for {len(primitives)} primitives")
+        for j, (primitive, pose) in enumerate(zip(primitives, poses, strict=True)):
+            pfield = f"{field}.primitives[{j}]"
+            primitive = fields.mapping(primitive, pfield)
+            kind = str(fields.get(primitive, "type", pfield, kind=str)).lower()
+            position, quaternion = _read_pose(pose, fields, f"{field}.primitive_poses[{j}]", "orientation")
+            name = object_id if len(primitives) == 1 else f"{object_id}/{j}"
+            dimensions = fields.get(primitive, "dimensions", pfield)
+            objects.append(_make_object(name, kind, dimensions, position, quaternion, object_frame, fields, pfield))
+    _unique(objects, fields, "world.collision_objects")
+    start = robot.defaultConfiguration()
+    robot_state = fields.get(data, "robot_state", "", default={}, kind=dict)
+    joint_state = fields.get(robot_state, "joint_state", "robot_state", default={}, kind=dict)
+    if joint_state:
+        values = _joint_state(joint_state, fields, "robot_state.joint_state")
+        start = _joint_values(robot, values, start, fields, "robot_state.joint_state")
+    return Scene(
+        name=str(data.get("name") or path.stem),
+        robot=robot,
+        robot_name="fetch",
+        start=start,
+        group="arm_with_torso",
+        objects=objects,
+        source=str(path),
+    )
