@@ -160,6 +160,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("link", &SignedDistance::link)
       .def_readonly("object", &SignedDistance::object)
       .def_readonly("other_link", &SignedDistance::other_link)
+      .def_readonly("primitive", &SignedDistance::primitive)
+      .def_readonly("other_primitive", &SignedDistance::other_primitive)
       .def_readonly("distance", &SignedDistance::distance)
       .def_readonly("point", &SignedDistance::point)
       .def_readonly("other_point", &SignedDistance::other_point)

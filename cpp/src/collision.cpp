@@ -122,6 +122,7 @@ double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Ve
 struct CollisionModel::Impl {
   struct RobotPrimitive {
     int link;
+    int index;  // within the link's collision geometry
     Eigen::Isometry3d local;
     Geometry geometry;
     double bound;
@@ -166,9 +167,10 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
   }
   const auto& links = robot_->links();
   for (std::size_t link = 0; link < links.size(); ++link) {
-    for (const Primitive& primitive : links[link].collision) {
-      impl_->primitives.push_back({static_cast<int>(link), primitive.pose, makeGeometry(primitive.shape),
-                                   primitive.shape.boundingRadius()});
+    for (std::size_t k = 0; k < links[link].collision.size(); ++k) {
+      const Primitive& primitive = links[link].collision[k];
+      impl_->primitives.push_back({static_cast<int>(link), static_cast<int>(k), primitive.pose,
+                                   makeGeometry(primitive.shape), primitive.shape.boundingRadius()});
     }
   }
   for (std::size_t a = 0; a < impl_->primitives.size(); ++a) {
@@ -237,6 +239,7 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
       if (impl_->objectBound(primitive, placed[i], obstacle) > cutoff) continue;
       SignedDistance entry;
       entry.link = primitive.link;
+      entry.primitive = primitive.index;
       entry.object = static_cast<int>(k);
       entry.distance = signedDistance(*primitive.geometry, placed[i], *obstacle.geometry, obstacle.pose, entry.point,
                                       entry.other_point);
@@ -247,7 +250,9 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
     if (impl_->selfBound(a, b, placed) > cutoff) continue;
     SignedDistance entry;
     entry.link = impl_->primitives[a].link;
+    entry.primitive = impl_->primitives[a].index;
     entry.other_link = impl_->primitives[b].link;
+    entry.other_primitive = impl_->primitives[b].index;
     entry.distance = signedDistance(*impl_->primitives[a].geometry, placed[a], *impl_->primitives[b].geometry, placed[b],
                                     entry.point, entry.other_point);
     if (entry.distance <= cutoff) finish(entry, placed[b].translation());

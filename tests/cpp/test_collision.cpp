@@ -104,13 +104,21 @@ TEST(CollisionModel, FetchGradientsMatchFiniteDifferences) {
     const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
     for (const auto& entry : model.signedDistances(q, 0.1)) {
       if (std::abs(entry.distance) < 1e-3) continue;  // the gradient jumps where the contact flips
+      // In penetration the distance is exact (and differentiable) only for pairs FCL solves
+      // analytically, boxes and spheres; elsewhere the gradient is the contact normal's.
+      auto analytic = [](const Shape& shape) { return shape.type == ShapeType::Box || shape.type == ShapeType::Sphere; };
+      const Shape& mine = robot->links()[entry.link].collision[entry.primitive].shape;
+      const Shape& other = entry.object >= 0 ? model.objects()[entry.object].shape
+                                             : robot->links()[entry.other_link].collision[entry.other_primitive].shape;
+      if (entry.distance < 0.0 && !(analytic(mine) && analytic(other))) continue;
       const double h = 1e-5;
       auto distanceAt = [&](const Eigen::VectorXd& config) {
-        double best = NAN, gap = INFINITY;
+        double best = NAN;
         for (const auto& other : model.signedDistances(config, 1.0, false)) {
-          if (other.link != entry.link || other.object != entry.object || other.other_link != entry.other_link) continue;
-          const double moved = (other.point - entry.point).norm();
-          if (moved < gap) gap = moved, best = other.distance;
+          if (other.link == entry.link && other.object == entry.object && other.other_link == entry.other_link &&
+              other.primitive == entry.primitive && other.other_primitive == entry.other_primitive) {
+            best = other.distance;
+          }
         }
         return best;
       };

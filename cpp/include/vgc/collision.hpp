@@ -24,6 +24,8 @@ struct SignedDistance {
   int link = -1;            ///< Robot link.
   int object = -1;          ///< Obstacle index, or -1 for a self pair.
   int other_link = -1;      ///< Other robot link of a self pair, or -1.
+  int primitive = 0;        ///< Index of the primitive within `link`'s collision geometry.
+  int other_primitive = 0;  ///< Index of the primitive within `other_link` (self pairs).
   double distance = 0.0;    ///< Signed distance (m): negative in penetration.
   Eigen::Vector3d point = Eigen::Vector3d::Zero();        ///< Witness point on `link` (base frame).
   Eigen::Vector3d other_point = Eigen::Vector3d::Zero();  ///< Witness point on the other body.

@@ -1,0 +1,153 @@
+"""The shipped Fetch model against the reference description, parsed here independently."""
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from vgc import _core
+
+
+def rpy_matrix(roll, pitch, yaw):
+    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], [-sp, cp * sr, cp * cr]]
+    )
+
+
+def axis_angle(axis, angle):
+    axis = np.asarray(axis) / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+def origin_matrix(element):
+    origin = element.find("origin")
+    xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+    rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+    matrix = np.eye(4)
+    matrix[:3, :3] = rpy_matrix(*rpy)
+    matrix[:3, 3] = xyz
+    return matrix
+
+
+def reference_fk(urdf_path, values):
+    """Link poses of a URDF by plain matrix products (no KDL, no vgc)."""
+    root = ET.parse(urdf_path).getroot()
+    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
+    poses = {}
+
+    def pose(link):
+        if link in poses:
+            return poses[link]
+        if link not in joints:
+            poses[link] = np.eye(4)
+            return poses[link]
+        joint = joints[link]
+        local = origin_matrix(joint)
+        q = values.get(joint.get("name"), 0.0)
+        axis = [float(v) for v in (joint.find("axis").get("xyz") if joint.find("axis") is not None else "1 0 0").split()]
+        motion = np.eye(4)
+        if joint.get("type") in ("revolute", "continuous"):
+            motion[:3, :3] = axis_angle(axis, q)
+        elif joint.get("type") == "prismatic":
+            motion[:3, 3] = np.asarray(axis) * q
+        poses[link] = pose(joint.find("parent").get("link")) @ local @ motion
+        return poses[link]
+
+    return {link.get("name"): pose(link.get("name")) for link in root.findall("link")}
+
+
+def test_forward_kinematics_matches_reference_urdf(shared, fetch):
+    rng = np.random.default_rng(0)
+    names = [j.name for j in fetch.joints]
+    lower = np.where(np.isfinite(fetch.lowerLimits()), fetch.lowerLimits(), -np.pi)
+    upper = np.where(np.isfinite(fetch.upperLimits()), fetch.upperLimits(), np.pi)
+    for _ in range(50):
+        q = rng.uniform(lower, upper)
+        reference = reference_fk(shared / "fetch" / "fetch.urdf", dict(zip(names, q, strict=True)))
+        ours = _core.linkPoses(fetch, q)
+        assert {link.name for link in fetch.links} == set(reference)
+        for link, pose in zip(fetch.links, ours, strict=True):
+            np.testing.assert_allclose(pose, reference[link.name], atol=1e-9, err_msg=link.name)
+
+
+def read_stl_vertices(path):
+    data = path.read_bytes()
+    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+    if 84 + 50 * count == len(data):
+        record = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+        return np.frombuffer(data, dtype=record, count=count, offset=84)["v"].reshape(-1, 3).astype(float)
+    words = data.decode("ascii").split()
+    return np.array([words[i + 1 : i + 4] for i, w in enumerate(words) if w == "vertex"], dtype=float)
+
+
+def outside_distance(primitive, points):
+    """Distance from each point (link frame) to the primitive, 0 inside."""
+    pose = primitive.pose
+    local = (points - pose[:3, 3]) @ pose[:3, :3]
+    shape = primitive.shape
+    if shape.type == _core.ShapeType.Box:
+        return np.linalg.norm(np.maximum(np.abs(local) - np.asarray(shape.box_size) / 2, 0), axis=1)
+    if shape.type == _core.ShapeType.Sphere:
+        return np.maximum(np.linalg.norm(local, axis=1) - shape.radius, 0)
+    radial = np.linalg.norm(local[:, :2], axis=1)
+    half = shape.length / 2
+    if shape.type == _core.ShapeType.Cylinder:
+        return np.hypot(np.maximum(radial - shape.radius, 0), np.maximum(np.abs(local[:, 2]) - half, 0))
+    axial = np.clip(local[:, 2], -half, half)
+    return np.maximum(np.hypot(radial, local[:, 2] - axial) - shape.radius, 0)
+
+
+def test_primitives_enclose_every_reference_mesh_vertex(shared, fetch):
+    root = ET.parse(shared / "fetch" / "fetch.urdf").getroot()
+    checked = 0
+    for link in root.findall("link"):
+        for collision in link.findall("collision"):
+            mesh = collision.find("geometry/mesh")
+            if mesh is None:
+                continue
+            vertices = read_stl_vertices(shared / "fetch" / mesh.get("filename").removeprefix("package://"))
+            offset = origin_matrix(collision)
+            points = vertices @ offset[:3, :3].T + offset[:3, 3]
+            primitives = fetch.links[fetch.linkIndex(link.get("name"))].collision
+            assert primitives, link.get("name")
+            outside = np.min([outside_distance(p, points) for p in primitives], axis=0)
+            assert outside.max() <= 0.005, f"{link.get('name')}: a vertex lies {outside.max() * 1000:.1f} mm outside"
+            checked += len(points)
+    assert checked > 1000
+
+
+def test_groups_named_configurations_and_continuous_rolls(fetch):
+    assert len(fetch.group("arm")) == 7
+    assert len(fetch.group("arm_with_torso")) == 8
+    tuck = fetch.namedConfiguration("tuck")
+    expected = {"torso_lift_joint": 0.1, "shoulder_pan_joint": 1.32, "shoulder_lift_joint": 1.4, "upperarm_roll_joint": -0.2,
+                "elbow_flex_joint": 1.72, "forearm_roll_joint": 0.0, "wrist_flex_joint": 1.66, "wrist_roll_joint": 0.0}
+    for name, value in expected.items():
+        assert tuck[fetch.jointIndex(name)] == pytest.approx(value)
+    for name in ("upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"):
+        assert fetch.joints[fetch.jointIndex(name)].type == _core.JointType.Continuous
+
+
+def test_named_configurations_are_collision_free(fetch):
+    model = _core.CollisionModel(fetch, [])
+    for name in fetch.namedConfigurationNames():
+        assert not model.inCollision(fetch.namedConfiguration(name)), name
+
+
+def test_jacobian_matches_finite_differences(fetch):
+    rng = np.random.default_rng(1)
+    link = fetch.linkIndex("gripper_link")
+    point = np.array([0.02, 0.01, -0.03])
+    q = rng.uniform(-1, 1, fetch.dof) * 0.5
+    q[0] = 0.2
+    jac = _core.jacobian(fetch, q, link, point)
+    h = 1e-6
+    for j in range(fetch.dof):
+        dq = np.zeros(fetch.dof)
+        dq[j] = h
+        plus, minus = _core.linkPose(fetch, q + dq, link), _core.linkPose(fetch, q - dq, link)
+        numeric = ((plus[:3, :3] @ point + plus[:3, 3]) - (minus[:3, :3] @ point + minus[:3, 3])) / (2 * h)
+        np.testing.assert_allclose(jac[:3, j], numeric, atol=1e-7)

@@ -1,0 +1,159 @@
+"""Scene loading: vgc's format, MoveIt import of every MotionBenchMaker problem, and bad input."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import vgc
+from vgc.scene_io import load_request
+
+
+def test_builtin_scene_loads_with_a_valid_start():
+    assert "box_table" in vgc.builtin_scene_names()
+    scene = vgc.load_scene("box_table")
+    assert scene.target == "box_target"
+    report = scene.start_report()
+    assert report["start_valid"] and report["min_clearance"] > 0
+
+
+def test_all_motion_bench_maker_problems_load(shared):
+    tasks = json.loads((shared / "mbm" / "fetch" / "tasks.json").read_text())
+    assert len(tasks) == 400
+    invalid_goals = 0
+    for task in tasks:
+        scene = vgc.load_scene(shared / "mbm" / "fetch" / task["scene"], shared / "mbm" / "fetch" / task["request"])
+        request = load_request(shared / "mbm" / "fetch" / task["request"], scene.robot)
+        assert scene.group == "arm_with_torso"
+        if task["target"] is not None:
+            assert scene.object(task["target"])
+        # Every start is the tucked arm, collision-free for the model.
+        assert not scene.collision_model.inCollision(scene.start), task["scene"]
+        goal = scene.start.copy()
+        for name, value in request.goal.items():
+            goal[scene.robot.jointIndex(name)] = value
+        invalid_goals += scene.collision_model.inCollision(goal)
+    # The primitives are more conservative than the meshes: some grasp goals touch (see the issue note).
+    print(f"goals in collision for the primitive model: {invalid_goals} of {len(tasks)}")
+    assert invalid_goals <= 0.15 * len(tasks)
+
+
+def test_moveit_conventions(shared):
+    scene = vgc.load_scene(shared / "mbm" / "fetch" / "table_pick_fetch" / "scene0001.yaml")
+    can = scene.object("Can1")
+    assert can.type == "cylinder" and can.dimensions == (0.12, 0.03)  # [height, radius]
+    shape = can.shape()
+    assert shape.length == pytest.approx(0.12) and shape.radius == pytest.approx(0.03)
+    np.testing.assert_allclose(can.quaternion_xyzw, [0, 0, 0.4966790222940755, 0.8679342998251661], atol=1e-12)
+
+
+def write(tmp_path, data, name="scene.yaml"):
+    path = tmp_path / name
+    path.write_text(data if isinstance(data, str) else yaml.safe_dump(data))
+    return path
+
+
+def base_scene():
+    return {
+        "vgc_scene": 1,
+        "robot": "fetch",
+        "start": "tuck",
+        "target": "box",
+        "objects": [{"id": "box", "type": "box", "dimensions": [0.1, 0.1, 0.1],
+                     "pose": {"position": [0.8, 0.0, 0.8], "quaternion_xyzw": [0, 0, 0, 1]}}],
+    }
+
+
+BAD_SCENES = [
+    (lambda d: d["objects"][0].pop("dimensions"), "objects[0].dimensions"),
+    (lambda d: d["objects"][0].update(dimensions=[0.1, -0.1, 0.1]), "objects[0].dimensions"),
+    (lambda d: d["objects"][0].update(dimensions=[0.1, 0.1]), "objects[0].dimensions"),
+    (lambda d: d["objects"][0].update(type="torus"), "objects[0].type"),
+    (lambda d: d["objects"][0]["pose"].update(quaternion_xyzw=[0, 0, 0, 0]), "objects[0].pose.quaternion_xyzw"),
+    (lambda d: d["objects"][0]["pose"].update(quaternion_xyzw=[0, 0, 0, 2]), "objects[0].pose.quaternion_xyzw"),
+    (lambda d: d["objects"][0]["pose"].update(position=[math.nan, 0, 0]), "objects[0].pose.position[0]"),
+    (lambda d: d["objects"].append(dict(d["objects"][0])), "objects[1].id"),
+    (lambda d: d.update(target="nothing"), "target"),
+    (lambda d: d.update(start="nowhere"), "start"),
+    (lambda d: d.update(start={"elbow_joint_typo": 0.0}), "start.elbow_joint_typo"),
+    (lambda d: d.update(start={"shoulder_lift_joint": 9.0}), "start.shoulder_lift_joint"),
+    (lambda d: d.update(robot="pr2"), "robot"),
+    (lambda d: d.update(group="legs"), "group"),
+    (lambda d: d.update(vgc_scene=7), "vgc_scene"),
+]
+
+
+@pytest.mark.parametrize(("mutate", "field"), BAD_SCENES)
+def test_bad_scene_names_file_and_field(tmp_path, mutate, field):
+    data = base_scene()
+    mutate(data)
+    path = write(tmp_path, data)
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_scene(path)
+    assert caught.value.field == field
+    assert caught.value.source == str(path)
+    assert str(path) in str(caught.value)
+
+
+def test_malformed_yaml_and_missing_file(tmp_path):
+    with pytest.raises(vgc.InvalidInputError, match="line"):
+        vgc.load_scene(write(tmp_path, "objects: [1, 2\n  - : :"))
+    with pytest.raises(vgc.InvalidInputError, match="no such file"):
+        vgc.load_scene(tmp_path / "missing.yaml")
+    with pytest.raises(vgc.InvalidInputError, match="neither"):
+        vgc.load_scene(write(tmp_path, {"something": 1}))
+
+
+def test_bad_request_names_the_field(tmp_path, fetch):
+    request = {"start_state": {"joint_state": {"name": ["torso_lift_joint", "no_such_joint"], "position": [0.1, 0.0]}}}
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        load_request(write(tmp_path, request, "request.yaml"), fetch)
+    assert caught.value.field == "start_state.joint_state.name"
+    request = {"start_state": {"joint_state": {"name": ["torso_lift_joint"], "position": [0.1, 0.2]}}}
+    with pytest.raises(vgc.InvalidInputError, match="2 positions for 1 names"):
+        load_request(write(tmp_path, request, "request.yaml"), fetch)
+    request = {"goal_constraints": [{"joint_constraints": [{"joint_name": "torso_lift_joint", "position": "high"}]}]}
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        load_request(write(tmp_path, request, "request.yaml"), fetch)
+    assert caught.value.field == "goal_constraints[0].joint_constraints[0].position"
+
+
+def test_bad_planning_scene_names_the_field(tmp_path):
+    scene = {"world": {"collision_objects": [{"id": "a", "header": {"frame_id": "map"},
+                                              "primitives": [{"type": "box", "dimensions": [1, 1, 1]}],
+                                              "primitive_poses": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1]}]}]}}
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_scene(write(tmp_path, scene))
+    assert caught.value.field == "world.collision_objects[0].header.frame_id"
+
+
+def test_bad_urdf_raises_a_vgc_error(tmp_path):
+    broken = write(tmp_path, "<robot name='r'><link name='a'>", "broken.urdf")
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_robot(broken)
+    assert caught.value.source == str(broken) and caught.value.field == "xml"
+    cyclic = write(tmp_path, "<robot name='r'><link name='a'/><link name='b'/>"
+                   "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
+                   "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint></robot>", "cyclic.urdf")
+    with pytest.raises(vgc.InvalidInputError, match="cycle"):
+        vgc.load_robot(cyclic)
+
+
+def test_any_primitive_urdf_loads(tmp_path):
+    urdf = write(tmp_path, """<robot name="arm"><link name="base"/>
+      <link name="upper"><collision><origin xyz="0.25 0 0"/><geometry><box size="0.5 0.05 0.05"/></geometry></collision></link>
+      <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>""", "arm.urdf")
+    robot = vgc.load_robot(urdf)
+    assert robot.dof == 1 and robot.group("all") == [0]
+
+
+def test_wrong_configurations_raise_vgc_errors(fetch):
+    scene = vgc.load_scene("box_table")
+    with pytest.raises(vgc.InvalidInputError):
+        scene.collision_model.inCollision(np.zeros(3))
+    with pytest.raises(vgc.InvalidInputError):
+        scene.collision_model.signedDistances(np.full(fetch.dof, np.nan), 0.05)
