@@ -11,7 +11,6 @@ endif()
 
 option(VGC_BUILD_TESTS "Build the C++ tests (ctest)" ON)
 option(VGC_BUILD_PYTHON "Build the _core Python module" OFF)
-option(VGC_BUILD_BENCHMARKS "Build the C++ benchmarks" ON)
 option(VGC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(VGC_SANITIZE)
@@ -46,9 +45,6 @@ if(VGC_BUILD_TESTS)
   add_subdirectory(tests/cpp)
 endif()
 
-if(VGC_BUILD_BENCHMARKS)
-  add_subdirectory(benchmarks)
-endif()
 
 if(VGC_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)

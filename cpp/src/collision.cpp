@@ -85,9 +85,8 @@ fcl::Transform3d toFcl(const Eigen::Isometry3d& pose) {
   return transform;
 }
 
-Eigen::AlignedBox3d worldBox(const WorldObject& object) {
+Eigen::Vector3d halfExtent(const Shape& shape) {
   Eigen::Vector3d half = Eigen::Vector3d::Zero();
-  const Shape& shape = object.shape;
   switch (shape.type) {
     case ShapeType::Box:
       half = 0.5 * shape.box_size;
@@ -102,7 +101,11 @@ Eigen::AlignedBox3d worldBox(const WorldObject& object) {
       half = Eigen::Vector3d(shape.radius, shape.radius, 0.5 * shape.length + shape.radius);
       break;
   }
-  const Eigen::Vector3d extent = object.pose.linear().cwiseAbs() * half;
+  return half;
+}
+
+Eigen::AlignedBox3d worldBox(const WorldObject& object) {
+  const Eigen::Vector3d extent = object.pose.linear().cwiseAbs() * halfExtent(object.shape);
   return Eigen::AlignedBox3d(object.pose.translation() - extent, object.pose.translation() + extent);
 }
 
@@ -125,7 +128,7 @@ struct CollisionModel::Impl {
     int index;  // within the link's collision geometry
     Eigen::Isometry3d local;
     Geometry geometry;
-    double bound;
+    Eigen::Vector3d half_extent;  // of the shape's own bounding box
   };
   struct Obstacle {
     Geometry geometry;
@@ -136,21 +139,31 @@ struct CollisionModel::Impl {
   std::vector<Obstacle> obstacles;
   std::vector<std::pair<int, int>> self_pairs;  // primitive indices of non-allowed link pairs
 
-  std::vector<fcl::Transform3d> place(const std::vector<Eigen::Isometry3d>& poses) const {
-    std::vector<fcl::Transform3d> placed(primitives.size());
-    for (std::size_t i = 0; i < primitives.size(); ++i) placed[i] = toFcl(poses[primitives[i].link] * primitives[i].local);
+  /// Robot primitives placed by forward kinematics, with their axis-aligned boxes in the base frame.
+  struct Placed {
+    std::vector<fcl::Transform3d> poses;
+    std::vector<Eigen::AlignedBox3d> boxes;
+  };
+
+  Placed place(const std::vector<Eigen::Isometry3d>& poses) const {
+    Placed placed;
+    placed.poses.resize(primitives.size());
+    placed.boxes.resize(primitives.size());
+    for (std::size_t i = 0; i < primitives.size(); ++i) {
+      const Eigen::Isometry3d pose = poses[primitives[i].link] * primitives[i].local;
+      placed.poses[i] = toFcl(pose);
+      const Eigen::Vector3d extent = pose.linear().cwiseAbs() * primitives[i].half_extent;
+      placed.boxes[i] = Eigen::AlignedBox3d(pose.translation() - extent, pose.translation() + extent);
+    }
     return placed;
   }
-
-  /// A lower bound on the distance between a robot primitive and an obstacle (bounding sphere to box).
-  double objectBound(const RobotPrimitive& primitive, const fcl::Transform3d& pose, const Obstacle& obstacle) const {
-    return obstacle.box.exteriorDistance(pose.translation()) - primitive.bound;
-  }
-
-  double selfBound(int a, int b, const std::vector<fcl::Transform3d>& placed) const {
-    return (placed[a].translation() - placed[b].translation()).norm() - primitives[a].bound - primitives[b].bound;
-  }
 };
+
+/// A lower bound on the distance between two shapes: the gap between their bounding boxes.
+double boxGap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  const Eigen::Vector3d gap = (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0);
+  return gap.norm();
+}
 
 CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vector<WorldObject> objects)
     : robot_(std::move(robot)), objects_(std::move(objects)), impl_(std::make_unique<Impl>()) {
@@ -170,7 +183,7 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
     for (std::size_t k = 0; k < links[link].collision.size(); ++k) {
       const Primitive& primitive = links[link].collision[k];
       impl_->primitives.push_back({static_cast<int>(link), static_cast<int>(k), primitive.pose,
-                                   makeGeometry(primitive.shape), primitive.shape.boundingRadius()});
+                                   makeGeometry(primitive.shape), halfExtent(primitive.shape)});
     }
   }
   for (std::size_t a = 0; a < impl_->primitives.size(); ++a) {
@@ -195,13 +208,15 @@ bool CollisionModel::inCollision(const Eigen::VectorXd& q) const {
   const auto placed = impl_->place(linkPoses(*robot_, q));
   for (std::size_t i = 0; i < impl_->primitives.size(); ++i) {
     for (const auto& obstacle : impl_->obstacles) {
-      if (impl_->objectBound(impl_->primitives[i], placed[i], obstacle) > 0.0) continue;
-      if (collide(*impl_->primitives[i].geometry, placed[i], *obstacle.geometry, obstacle.pose)) return true;
+      if (!placed.boxes[i].intersects(obstacle.box)) continue;
+      if (collide(*impl_->primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) return true;
     }
   }
   for (const auto& [a, b] : impl_->self_pairs) {
-    if (impl_->selfBound(a, b, placed) > 0.0) continue;
-    if (collide(*impl_->primitives[a].geometry, placed[a], *impl_->primitives[b].geometry, placed[b])) return true;
+    if (!placed.boxes[a].intersects(placed.boxes[b])) continue;
+    if (collide(*impl_->primitives[a].geometry, placed.poses[a], *impl_->primitives[b].geometry, placed.poses[b])) {
+      return true;
+    }
   }
   return false;
 }
@@ -236,26 +251,27 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
     const auto& primitive = impl_->primitives[i];
     for (std::size_t k = 0; k < impl_->obstacles.size(); ++k) {
       const auto& obstacle = impl_->obstacles[k];
-      if (impl_->objectBound(primitive, placed[i], obstacle) > cutoff) continue;
+      if (boxGap(placed.boxes[i], obstacle.box) > cutoff) continue;
       SignedDistance entry;
       entry.link = primitive.link;
       entry.primitive = primitive.index;
       entry.object = static_cast<int>(k);
-      entry.distance = signedDistance(*primitive.geometry, placed[i], *obstacle.geometry, obstacle.pose, entry.point,
+      entry.distance = signedDistance(*primitive.geometry, placed.poses[i], *obstacle.geometry, obstacle.pose, entry.point,
                                       entry.other_point);
       if (entry.distance <= cutoff) finish(entry, obstacle.pose.translation());
     }
   }
   for (const auto& [a, b] : impl_->self_pairs) {
-    if (impl_->selfBound(a, b, placed) > cutoff) continue;
+    if (boxGap(placed.boxes[a], placed.boxes[b]) > cutoff) continue;
     SignedDistance entry;
     entry.link = impl_->primitives[a].link;
     entry.primitive = impl_->primitives[a].index;
     entry.other_link = impl_->primitives[b].link;
     entry.other_primitive = impl_->primitives[b].index;
-    entry.distance = signedDistance(*impl_->primitives[a].geometry, placed[a], *impl_->primitives[b].geometry, placed[b],
+    entry.distance = signedDistance(*impl_->primitives[a].geometry, placed.poses[a], *impl_->primitives[b].geometry,
+                                    placed.poses[b],
                                     entry.point, entry.other_point);
-    if (entry.distance <= cutoff) finish(entry, placed[b].translation());
+    if (entry.distance <= cutoff) finish(entry, placed.poses[b].translation());
   }
   return distances;
 }
