@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 import vgc
 from vgc.scene_io import load_request
 
@@ -56,8 +55,10 @@ def main():
     print(f"machine: {platform.processor() or platform.machine()}, {platform.system()} {platform.release()}")
     print(f"{len(rows)} table_pick problems x {args.waypoints} configurations, {args.repeats} repeats")
     print(f"boolean check:                    median {np.median(boolean) * 1e6:6.2f} us per configuration")
-    print(f"signed distances (5 cm) + grads:  median {np.median(distances) * 1e6:6.2f} us per configuration "
-          f"({np.mean(pairs):.1f} pairs within the cutoff on average)")
+    print(
+        f"signed distances (5 cm) + grads:  median {np.median(distances) * 1e6:6.2f} us per configuration "
+        f"({np.mean(pairs):.1f} pairs within the cutoff on average)"
+    )
 
 
 if __name__ == "__main__":

@@ -23,9 +23,9 @@ ARM = [
 ]
 NAMED = {
     # MotionBenchMaker's start state: the arm tucked inside the base footprint.
-    "tuck": {"torso_lift_joint": 0.1, **dict(zip(ARM, [1.32, 1.4, -0.2, 1.72, 0.0, 1.66, 0.0]))},
+    "tuck": {"torso_lift_joint": 0.1, **dict(zip(ARM, [1.32, 1.4, -0.2, 1.72, 0.0, 1.66, 0.0], strict=True))},
     # The arm raised in front of the robot, gripper forward at table height: an easy start.
-    "ready": {"torso_lift_joint": 0.2, **dict(zip(ARM, [0.0, -0.6, 0.0, 1.6, 0.0, 0.6, 0.0]))},
+    "ready": {"torso_lift_joint": 0.2, **dict(zip(ARM, [0.0, -0.6, 0.0, 1.6, 0.0, 0.6, 0.0], strict=True))},
     # Every joint at zero: the arm stretched straight forward.
     "zero": {"torso_lift_joint": 0.0, **dict.fromkeys(ARM, 0.0)},
 }
@@ -45,9 +45,7 @@ def pair_statistics(robot, samples, seed):
     for _ in range(samples):
         q = rng.uniform(lower, upper)
         poses = _core.linkPoses(robot, q)
-        placed = {
-            i: [_core.Primitive(p.shape, poses[i] @ p.pose) for p in robot.links[i].collision] for i in geometric
-        }
+        placed = {i: [_core.Primitive(p.shape, poses[i] @ p.pose) for p in robot.links[i].collision] for i in geometric}
         for a, b in counts:
             if any(_core.primitiveSignedDistance(pa, pb)[0] <= 0.0 for pa in placed[a] for pb in placed[b]):
                 counts[a, b] += 1

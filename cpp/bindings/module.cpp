@@ -114,7 +114,8 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("robot"), py::arg("q"));
   m.def(
-      "linkPose", [](const RobotModel& robot, const Eigen::VectorXd& q, int link) { return toMatrix(linkPose(robot, q, link)); },
+      "linkPose",
+      [](const RobotModel& robot, const Eigen::VectorXd& q, int link) { return toMatrix(linkPose(robot, q, link)); },
       py::arg("robot"), py::arg("q"), py::arg("link"));
   m.def("jacobian", &jacobian, py::arg("robot"), py::arg("q"), py::arg("link"),
         py::arg("point_in_link") = Eigen::Vector3d::Zero());
@@ -169,7 +170,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("gradient", &SignedDistance::gradient);
 
   py::class_<CollisionModel, std::shared_ptr<CollisionModel>>(m, "CollisionModel")
-      .def(py::init<std::shared_ptr<const RobotModel>, std::vector<WorldObject>>(), py::arg("robot"), py::arg("objects"))
+      .def(py::init<std::shared_ptr<const RobotModel>, std::vector<WorldObject>>(), py::arg("robot"),
+           py::arg("objects"))
       .def_property_readonly("robot", &CollisionModel::robotPtr)
       .def_property_readonly("objects", &CollisionModel::objects)
       .def("objectIndex", &CollisionModel::objectIndex, py::arg("id"))

@@ -1,11 +1,11 @@
 #include "vgc/collision.hpp"
 
-#include <fcl/narrowphase/collision.h>
-#include <fcl/narrowphase/distance.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
 
 #include <cmath>
 #include <map>
@@ -116,7 +116,8 @@ double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Ve
   a.shape.validate("primitiveSignedDistance", "a");
   b.shape.validate("primitiveSignedDistance", "b");
   Eigen::Vector3d pa, pb;
-  const double distance = signedDistance(*makeGeometry(a.shape), toFcl(a.pose), *makeGeometry(b.shape), toFcl(b.pose), pa, pb);
+  const double distance =
+      signedDistance(*makeGeometry(a.shape), toFcl(a.pose), *makeGeometry(b.shape), toFcl(b.pose), pa, pb);
   if (point_a) *point_a = pa;
   if (point_b) *point_b = pb;
   return distance;
@@ -173,7 +174,8 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
     const WorldObject& object = objects_[i];
     const std::string field = "objects[" + std::to_string(i) + "] '" + object.id + "'";
     if (object.id.empty()) throw InvalidInput("CollisionModel", field, "empty id");
-    if (!ids.emplace(object.id, static_cast<int>(i)).second) throw InvalidInput("CollisionModel", field, "duplicate id");
+    if (!ids.emplace(object.id, static_cast<int>(i)).second)
+      throw InvalidInput("CollisionModel", field, "duplicate id");
     object.shape.validate("CollisionModel", field);
     if (!object.pose.matrix().allFinite()) throw InvalidInput("CollisionModel", field + " pose", "not finite");
     impl_->obstacles.push_back({makeGeometry(object.shape), toFcl(object.pose), worldBox(object)});
@@ -238,11 +240,12 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
       entry.normal = away.norm() > 1e-12 ? Eigen::Vector3d(away.normalized()) : Eigen::Vector3d::UnitZ();
     }
     if (with_gradients) {
-      entry.gradient = (entry.normal.transpose() * pointJacobian(*robot_, poses, entry.link, entry.point).topRows<3>()).transpose();
+      entry.gradient =
+          (entry.normal.transpose() * pointJacobian(*robot_, poses, entry.link, entry.point).topRows<3>()).transpose();
       if (entry.other_link >= 0) {
-        entry.gradient -= (entry.normal.transpose() *
-                           pointJacobian(*robot_, poses, entry.other_link, entry.other_point).topRows<3>())
-                              .transpose();
+        entry.gradient -=
+            (entry.normal.transpose() * pointJacobian(*robot_, poses, entry.other_link, entry.other_point).topRows<3>())
+                .transpose();
       }
     }
     distances.push_back(std::move(entry));
@@ -256,8 +259,8 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
       entry.link = primitive.link;
       entry.primitive = primitive.index;
       entry.object = static_cast<int>(k);
-      entry.distance = signedDistance(*primitive.geometry, placed.poses[i], *obstacle.geometry, obstacle.pose, entry.point,
-                                      entry.other_point);
+      entry.distance = signedDistance(*primitive.geometry, placed.poses[i], *obstacle.geometry, obstacle.pose,
+                                      entry.point, entry.other_point);
       if (entry.distance <= cutoff) finish(entry, obstacle.pose.translation());
     }
   }
@@ -269,8 +272,7 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
     entry.other_link = impl_->primitives[b].link;
     entry.other_primitive = impl_->primitives[b].index;
     entry.distance = signedDistance(*impl_->primitives[a].geometry, placed.poses[a], *impl_->primitives[b].geometry,
-                                    placed.poses[b],
-                                    entry.point, entry.other_point);
+                                    placed.poses[b], entry.point, entry.other_point);
     if (entry.distance <= cutoff) finish(entry, placed.poses[b].translation());
   }
   return distances;

@@ -51,8 +51,8 @@ double Shape::boundingRadius() const {
 void Shape::validate(const std::string& source, const std::string& field) const {
   auto require_positive = [&](double value, const char* what) {
     if (!std::isfinite(value) || value <= 0.0) {
-      throw InvalidInput(source, field, std::string(what) + " must be finite and positive, got " +
-                                            std::to_string(value));
+      throw InvalidInput(source, field,
+                         std::string(what) + " must be finite and positive, got " + std::to_string(value));
     }
   };
   switch (type) {

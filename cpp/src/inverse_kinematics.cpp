@@ -32,7 +32,8 @@ bool isDistinct(const std::vector<Eigen::VectorXd>& solutions, const Eigen::Vect
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options) {
   robot.checkConfiguration(seed_configuration, "seed_configuration");
-  if (link < 0 || link >= static_cast<int>(robot.links().size())) throw InvalidInput("solveIk", "link", "index out of range");
+  if (link < 0 || link >= static_cast<int>(robot.links().size()))
+    throw InvalidInput("solveIk", "link", "index out of range");
   if (joints.empty()) throw InvalidInput("solveIk", "joints", "no joints to move");
   for (int joint : joints) {
     if (joint < 0 || joint >= robot.dof()) throw InvalidInput("solveIk", "joints", "index out of range");
@@ -65,7 +66,8 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
       ++result.iterations;
       const auto poses = linkPoses(robot, q);
       const Eigen::Matrix<double, 6, 1> error = poseError(poses[link], target);
-      if (error.head<3>().norm() < options.position_tolerance && error.tail<3>().norm() < options.orientation_tolerance) {
+      if (error.head<3>().norm() < options.position_tolerance &&
+          error.tail<3>().norm() < options.orientation_tolerance) {
         if (isDistinct(result.solutions, q, options.distinct_tolerance)) result.solutions.push_back(q);
         break;
       }

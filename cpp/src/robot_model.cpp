@@ -40,17 +40,16 @@ bool finite(const urdf::Vector3& v) { return std::isfinite(v.x) && std::isfinite
 
 bool finite(const urdf::Pose& pose) {
   const urdf::Rotation& r = pose.rotation;
-  return finite(pose.position) && std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.z) &&
-         std::isfinite(r.w);
+  return finite(pose.position) && std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.z) && std::isfinite(r.w);
 }
 
 /// Checks the XML structure that urdfdom would only report on the console.
 void checkUrdfStructure(const std::string& urdf, const std::string& source) {
   tinyxml2::XMLDocument document;
   if (document.Parse(urdf.c_str(), urdf.size()) != tinyxml2::XML_SUCCESS) {
-    throw InvalidInput(source, "xml", std::string("not well-formed XML (line ") +
-                                          std::to_string(document.ErrorLineNum()) + "): " +
-                                          document.ErrorStr());
+    throw InvalidInput(source, "xml",
+                       std::string("not well-formed XML (line ") + std::to_string(document.ErrorLineNum()) +
+                           "): " + document.ErrorStr());
   }
   const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
   if (robot == nullptr) throw InvalidInput(source, "robot", "no <robot> element");
@@ -72,8 +71,10 @@ void checkUrdfStructure(const std::string& urdf, const std::string& source) {
     const char* child_link = child ? child->Attribute("link") : nullptr;
     if (parent_link == nullptr) throw InvalidInput(source, field + " parent", "missing parent link");
     if (child_link == nullptr) throw InvalidInput(source, field + " child", "missing child link");
-    if (!links.count(parent_link)) throw InvalidInput(source, field + " parent", std::string("unknown link '") + parent_link + "'");
-    if (!links.count(child_link)) throw InvalidInput(source, field + " child", std::string("unknown link '") + child_link + "'");
+    if (!links.count(parent_link))
+      throw InvalidInput(source, field + " parent", std::string("unknown link '") + parent_link + "'");
+    if (!links.count(child_link))
+      throw InvalidInput(source, field + " child", std::string("unknown link '") + child_link + "'");
     if (!parent_of.emplace(child_link, parent_link).second) {
       throw InvalidInput(source, field + " child", std::string("link '") + child_link + "' has two parent joints");
     }
@@ -89,7 +90,8 @@ void checkUrdfStructure(const std::string& urdf, const std::string& source) {
   for (const auto& [child, parent] : parent_of) {
     std::string link = parent;
     for (std::size_t steps = 0;; ++steps) {
-      if (link == child || steps > parent_of.size()) throw InvalidInput(source, "link " + child, "the joints form a cycle");
+      if (link == child || steps > parent_of.size())
+        throw InvalidInput(source, "link " + child, "the joints form a cycle");
       auto up = parent_of.find(link);
       if (up == parent_of.end()) break;
       link = up->second;
@@ -182,7 +184,8 @@ class RobotModelReader {
             movable.upper = std::numeric_limits<double>::infinity();
           } else {
             movable.type = prismatic ? JointType::Prismatic : JointType::Revolute;
-            if (!joint->limits) throw InvalidInput(source, field + " limit", "a revolute or prismatic joint needs limits");
+            if (!joint->limits)
+              throw InvalidInput(source, field + " limit", "a revolute or prismatic joint needs limits");
             movable.lower = joint->limits->lower;
             movable.upper = joint->limits->upper;
             if (!std::isfinite(movable.lower) || !std::isfinite(movable.upper) || movable.lower > movable.upper) {
@@ -228,8 +231,9 @@ class RobotModelReader {
   static void readSrdf(RobotModel& model, const std::string& srdf, const std::string& source) {
     tinyxml2::XMLDocument document;
     if (document.Parse(srdf.c_str(), srdf.size()) != tinyxml2::XML_SUCCESS) {
-      throw InvalidInput(source, "xml", std::string("not well-formed XML (line ") +
-                                            std::to_string(document.ErrorLineNum()) + "): " + document.ErrorStr());
+      throw InvalidInput(source, "xml",
+                         std::string("not well-formed XML (line ") + std::to_string(document.ErrorLineNum()) +
+                             "): " + document.ErrorStr());
     }
     const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
     if (robot == nullptr) throw InvalidInput(source, "robot", "no <robot> element");
@@ -251,8 +255,10 @@ class RobotModelReader {
         joints.push_back(model.jointIndex(joint_name, "group " + name + " joint"));
       }
       for (auto* chain = group->FirstChildElement("chain"); chain; chain = chain->NextSiblingElement("chain")) {
-        const int base = model.linkIndex(attribute(chain, "base_link", "group " + name + " chain"), "group " + name + " chain base_link");
-        const int tip = model.linkIndex(attribute(chain, "tip_link", "group " + name + " chain"), "group " + name + " chain tip_link");
+        const int base = model.linkIndex(attribute(chain, "base_link", "group " + name + " chain"),
+                                         "group " + name + " chain base_link");
+        const int tip = model.linkIndex(attribute(chain, "tip_link", "group " + name + " chain"),
+                                        "group " + name + " chain tip_link");
         const auto& base_chain = model.chains_[base];
         for (int joint : model.chains_[tip]) {
           if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) joints.push_back(joint);
@@ -260,7 +266,8 @@ class RobotModelReader {
       }
       if (!joints.empty()) model.groups_[name] = joints;
     }
-    for (auto* state = robot->FirstChildElement("group_state"); state; state = state->NextSiblingElement("group_state")) {
+    for (auto* state = robot->FirstChildElement("group_state"); state;
+         state = state->NextSiblingElement("group_state")) {
       const std::string name = attribute(state, "name", "group_state");
       std::vector<std::pair<int, double>> values;
       for (auto* joint = state->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
@@ -369,7 +376,8 @@ bool RobotModel::withinLimits(const Eigen::VectorXd& q, double tolerance) const 
 
 void RobotModel::checkConfiguration(const Eigen::VectorXd& q, const std::string& source) const {
   if (q.size() != dof()) {
-    throw InvalidInput(source, "size", "expected " + std::to_string(dof()) + " joint values, got " + std::to_string(q.size()));
+    throw InvalidInput(source, "size",
+                       "expected " + std::to_string(dof()) + " joint values, got " + std::to_string(q.size()));
   }
   for (int i = 0; i < dof(); ++i) {
     if (!std::isfinite(q[i])) throw InvalidInput(source, joints_[i].name, "value is not finite");

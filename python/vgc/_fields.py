@@ -38,9 +38,8 @@ class Fields:
             return self.mapping(value, full)
         if kind is list:
             return self.sequence(value, full)
-        if kind is str:
-            if not isinstance(value, str) or not value:
-                raise self.error(full, "expected a non-empty string")
+        if kind is str and (not isinstance(value, str) or not value):
+            raise self.error(full, "expected a non-empty string")
         return value
 
     def number(self, value, field: str) -> float:

@@ -14,7 +14,10 @@ def _scene_info(args) -> int:
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
-    print(f"scene {info['name']} ({info['source']}): robot {info['robot']}, group {info['group']}, target {info['target']}")
+    print(
+        f"scene {info['name']} ({info['source']}): robot {info['robot']}, "
+        f"group {info['group']}, target {info['target']}"
+    )
     for obj in info["objects"]:
         position = ", ".join(f"{v:.3f}" for v in obj["pose"]["position"])
         quaternion = ", ".join(f"{v:.3f}" for v in obj["pose"]["quaternion_xyzw"])

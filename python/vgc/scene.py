@@ -131,7 +131,9 @@ class Scene:
             "closest_pair": None,
         }
         if closest is not None:
-            other = self.objects[closest.object].id if closest.object >= 0 else self.robot.links[closest.other_link].name
+            other = (
+                self.objects[closest.object].id if closest.object >= 0 else self.robot.links[closest.other_link].name
+            )
             report["closest_pair"] = [self.robot.links[closest.link].name, other]
         return report
 

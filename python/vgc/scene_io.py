@@ -59,7 +59,9 @@ def load_scene(scene, request=None) -> Scene:
     elif "world" in data or "robot_state" in data:
         result = _read_planning_scene(data, fields, path)
     else:
-        raise invalid(path, "document", "neither a vgc scene (key 'vgc_scene') nor a MoveIt PlanningScene (key 'world')")
+        raise invalid(
+            path, "document", "neither a vgc scene (key 'vgc_scene') nor a MoveIt PlanningScene (key 'world')"
+        )
     if request is not None:
         result = apply_request(result, load_request(request, result.robot))
     return result
@@ -191,7 +193,14 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         dimensions = fields.get(entry, "dimensions", field)
         objects.append(_make_object(object_id, kind, dimensions, position, quaternion, base_from_world, fields, field))
     _unique(objects, fields, "objects")
-    group = str(fields.get(data, "group", "", default="arm_with_torso" if "arm_with_torso" in robot.groupNames() else robot.groupNames()[0]))
+    group = str(
+        fields.get(
+            data,
+            "group",
+            "",
+            default="arm_with_torso" if "arm_with_torso" in robot.groupNames() else robot.groupNames()[0],
+        )
+    )
     _check_group(robot, group, fields, "group")
     start_entry = fields.get(data, "start", "", default=None)
     if start_entry is None:

@@ -67,7 +67,8 @@ TEST(PrimitiveSignedDistance, FortyFiveDegreeBoxAgainstEveryShape) {
     const double box_face = x - 0.05;  // an axis-aligned 0.1 m box's face towards the edge
     const double expected_box = box_face >= edge ? box_face - edge : -std::min(edge - box_face, x + 0.05 - 0.0);
     if (box_face >= edge) {
-      EXPECT_NEAR(primitiveSignedDistance(at(Shape::box(0.1, 0.1, 0.2), x), turned), expected_box, 2e-4) << "box x " << x;
+      EXPECT_NEAR(primitiveSignedDistance(at(Shape::box(0.1, 0.1, 0.2), x), turned), expected_box, 2e-4)
+          << "box x " << x;
     } else {
       EXPECT_LT(primitiveSignedDistance(at(Shape::box(0.1, 0.1, 0.2), x), turned), 0.0) << "box x " << x;
     }
@@ -106,7 +107,9 @@ TEST(CollisionModel, FetchGradientsMatchFiniteDifferences) {
       if (std::abs(entry.distance) < 1e-3) continue;  // the gradient jumps where the contact flips
       // In penetration the distance is exact (and differentiable) only for pairs FCL solves
       // analytically, boxes and spheres; elsewhere the gradient is the contact normal's.
-      auto analytic = [](const Shape& shape) { return shape.type == ShapeType::Box || shape.type == ShapeType::Sphere; };
+      auto analytic = [](const Shape& shape) {
+        return shape.type == ShapeType::Box || shape.type == ShapeType::Sphere;
+      };
       const Shape& mine = robot->links()[entry.link].collision[entry.primitive].shape;
       const Shape& other = entry.object >= 0 ? model.objects()[entry.object].shape
                                              : robot->links()[entry.other_link].collision[entry.other_primitive].shape;
@@ -127,8 +130,8 @@ TEST(CollisionModel, FetchGradientsMatchFiniteDifferences) {
         plus[j] += h;
         minus[j] -= h;
         const double numeric = (distanceAt(plus) - distanceAt(minus)) / (2 * h);
-        EXPECT_NEAR(entry.gradient[j], numeric, 2e-3) << "link " << robot->links()[entry.link].name << " joint " << j
-                                                       << " distance " << entry.distance;
+        EXPECT_NEAR(entry.gradient[j], numeric, 2e-3)
+            << "link " << robot->links()[entry.link].name << " joint " << j << " distance " << entry.distance;
       }
       ++checked;
     }

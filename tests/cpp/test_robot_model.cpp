@@ -61,11 +61,15 @@ TEST(RobotModel, EveryMeshLinkHasPrimitives) {
 
 TEST(RobotModel, BadUrdfNamesTheField) {
   expectInvalid("<robot name='r'><link name='a'>", "xml");
-  expectInvalid("<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child link='zz'/></joint></robot>",
-                "joint j child");
+  expectInvalid(
+      "<robot name='r'><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child "
+      "link='zz'/></joint></robot>",
+      "joint j child");
   expectInvalid(twoLinkUrdf("<axis xyz='0 0 0'/>"), "joint j axis");
-  expectInvalid(twoLinkUrdf("", "<collision><geometry><mesh filename='x.stl'/></geometry></collision>"), "link b collision 0");
-  expectInvalid(twoLinkUrdf("", "<collision><geometry><sphere radius='-1'/></geometry></collision>"), "link b collision 0");
+  expectInvalid(twoLinkUrdf("", "<collision><geometry><mesh filename='x.stl'/></geometry></collision>"),
+                "link b collision 0");
+  expectInvalid(twoLinkUrdf("", "<collision><geometry><sphere radius='-1'/></geometry></collision>"),
+                "link b collision 0");
   expectInvalid(
       "<robot name='r'><link name='a'/><link name='b'/>"
       "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"

@@ -16,7 +16,10 @@ def test_scene_info_json(capsys):
 
 def test_scene_info_with_request(shared, capsys):
     folder = shared / "mbm" / "fetch" / "table_pick_fetch"
-    assert main(["scene", "info", str(folder / "scene0001.yaml"), "--request", str(folder / "request0001.yaml"), "--json"]) == 0
+    assert (
+        main(["scene", "info", str(folder / "scene0001.yaml"), "--request", str(folder / "request0001.yaml"), "--json"])
+        == 0
+    )
     info = json.loads(capsys.readouterr().out)
     assert info["start"]["elbow_flex_joint"] == 1.72
     cylinder = next(o for o in info["objects"] if o["id"] == "Can1")

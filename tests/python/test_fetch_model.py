@@ -5,14 +5,24 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-
 from vgc import _core
 
 
 def rpy_matrix(roll, pitch, yaw):
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
     return np.array(
-        [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], [-sp, cp * sr, cp * cr]]
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
     )
 
 
@@ -47,7 +57,9 @@ def reference_fk(urdf_path, values):
         joint = joints[link]
         local = origin_matrix(joint)
         q = values.get(joint.get("name"), 0.0)
-        axis = [float(v) for v in (joint.find("axis").get("xyz") if joint.find("axis") is not None else "1 0 0").split()]
+        axis = [
+            float(v) for v in (joint.find("axis").get("xyz") if joint.find("axis") is not None else "1 0 0").split()
+        ]
         motion = np.eye(4)
         if joint.get("type") in ("revolute", "continuous"):
             motion[:3, :3] = axis_angle(axis, q)
@@ -123,8 +135,16 @@ def test_groups_named_configurations_and_continuous_rolls(fetch):
     assert len(fetch.group("arm")) == 7
     assert len(fetch.group("arm_with_torso")) == 8
     tuck = fetch.namedConfiguration("tuck")
-    expected = {"torso_lift_joint": 0.1, "shoulder_pan_joint": 1.32, "shoulder_lift_joint": 1.4, "upperarm_roll_joint": -0.2,
-                "elbow_flex_joint": 1.72, "forearm_roll_joint": 0.0, "wrist_flex_joint": 1.66, "wrist_roll_joint": 0.0}
+    expected = {
+        "torso_lift_joint": 0.1,
+        "shoulder_pan_joint": 1.32,
+        "shoulder_lift_joint": 1.4,
+        "upperarm_roll_joint": -0.2,
+        "elbow_flex_joint": 1.72,
+        "forearm_roll_joint": 0.0,
+        "wrist_flex_joint": 1.66,
+        "wrist_roll_joint": 0.0,
+    }
     for name, value in expected.items():
         assert tuck[fetch.jointIndex(name)] == pytest.approx(value)
     for name in ("upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"):

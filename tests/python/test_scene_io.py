@@ -2,13 +2,11 @@
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-
 import vgc
+import yaml
 from vgc.scene_io import load_request
 
 
@@ -62,8 +60,14 @@ def base_scene():
         "robot": "fetch",
         "start": "tuck",
         "target": "box",
-        "objects": [{"id": "box", "type": "box", "dimensions": [0.1, 0.1, 0.1],
-                     "pose": {"position": [0.8, 0.0, 0.8], "quaternion_xyzw": [0, 0, 0, 1]}}],
+        "objects": [
+            {
+                "id": "box",
+                "type": "box",
+                "dimensions": [0.1, 0.1, 0.1],
+                "pose": {"position": [0.8, 0.0, 0.8], "quaternion_xyzw": [0, 0, 0, 1]},
+            }
+        ],
     }
 
 
@@ -122,9 +126,18 @@ def test_bad_request_names_the_field(tmp_path, fetch):
 
 
 def test_bad_planning_scene_names_the_field(tmp_path):
-    scene = {"world": {"collision_objects": [{"id": "a", "header": {"frame_id": "map"},
-                                              "primitives": [{"type": "box", "dimensions": [1, 1, 1]}],
-                                              "primitive_poses": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1]}]}]}}
+    scene = {
+        "world": {
+            "collision_objects": [
+                {
+                    "id": "a",
+                    "header": {"frame_id": "map"},
+                    "primitives": [{"type": "box", "dimensions": [1, 1, 1]}],
+                    "primitive_poses": [{"position": [0, 0, 0], "orientation": [0, 0, 0, 1]}],
+                }
+            ]
+        }
+    }
     with pytest.raises(vgc.InvalidInputError) as caught:
         vgc.load_scene(write(tmp_path, scene))
     assert caught.value.field == "world.collision_objects[0].header.frame_id"
@@ -135,18 +148,27 @@ def test_bad_urdf_raises_a_vgc_error(tmp_path):
     with pytest.raises(vgc.InvalidInputError) as caught:
         vgc.load_robot(broken)
     assert caught.value.source == str(broken) and caught.value.field == "xml"
-    cyclic = write(tmp_path, "<robot name='r'><link name='a'/><link name='b'/>"
-                   "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
-                   "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint></robot>", "cyclic.urdf")
+    cyclic = write(
+        tmp_path,
+        "<robot name='r'><link name='a'/><link name='b'/>"
+        "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
+        "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint></robot>",
+        "cyclic.urdf",
+    )
     with pytest.raises(vgc.InvalidInputError, match="cycle"):
         vgc.load_robot(cyclic)
 
 
 def test_any_primitive_urdf_loads(tmp_path):
-    urdf = write(tmp_path, """<robot name="arm"><link name="base"/>
-      <link name="upper"><collision><origin xyz="0.25 0 0"/><geometry><box size="0.5 0.05 0.05"/></geometry></collision></link>
+    urdf = write(
+        tmp_path,
+        """<robot name="arm"><link name="base"/>
+      <link name="upper"><collision><origin xyz="0.25 0 0"/>
+        <geometry><box size="0.5 0.05 0.05"/></geometry></collision></link>
       <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 0 1"/>
-        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>""", "arm.urdf")
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>""",
+        "arm.urdf",
+    )
     robot = vgc.load_robot(urdf)
     assert robot.dof == 1 and robot.group("all") == [0]
 

@@ -14,20 +14,20 @@ namespace vgc {
 
 /// @brief An obstacle of the world, posed in the robot base frame.
 struct WorldObject {
-  std::string id;                                        ///< Unique name.
-  Shape shape;                                           ///< Its primitive.
+  std::string id;                                          ///< Unique name.
+  Shape shape;                                             ///< Its primitive.
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< Shape frame in the robot base frame.
 };
 
 /// @brief The signed distance between a robot primitive and an obstacle or another robot primitive.
 struct SignedDistance {
-  int link = -1;            ///< Robot link.
-  int object = -1;          ///< Obstacle index, or -1 for a self pair.
-  int other_link = -1;      ///< Other robot link of a self pair, or -1.
-  int primitive = 0;        ///< Index of the primitive within `link`'s collision geometry.
-  int other_primitive = 0;  ///< Index of the primitive within `other_link` (self pairs).
-  double distance = 0.0;    ///< Signed distance (m): negative in penetration.
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();        ///< Witness point on `link` (base frame).
+  int link = -1;                                    ///< Robot link.
+  int object = -1;                                  ///< Obstacle index, or -1 for a self pair.
+  int other_link = -1;                              ///< Other robot link of a self pair, or -1.
+  int primitive = 0;                                ///< Index of the primitive within `link`'s collision geometry.
+  int other_primitive = 0;                          ///< Index of the primitive within `other_link` (self pairs).
+  double distance = 0.0;                            ///< Signed distance (m): negative in penetration.
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< Witness point on `link` (base frame).
   Eigen::Vector3d other_point = Eigen::Vector3d::Zero();  ///< Witness point on the other body.
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();      ///< Unit direction moving `link` away from the other body.
   Eigen::VectorXd gradient;  ///< d distance / d q over all joints (empty when not asked for).
@@ -61,8 +61,7 @@ class CollisionModel {
   /// @brief inCollision for each row of `trajectory` (waypoints x dof).
   std::vector<bool> inCollisionBatch(const Eigen::MatrixXd& trajectory) const;
   /// @brief signedDistances for each row of `trajectory` (waypoints x dof).
-  std::vector<std::vector<SignedDistance>> signedDistancesBatch(const Eigen::MatrixXd& trajectory,
-                                                                double cutoff,
+  std::vector<std::vector<SignedDistance>> signedDistancesBatch(const Eigen::MatrixXd& trajectory, double cutoff,
                                                                 bool with_gradients = true) const;
 
  private:

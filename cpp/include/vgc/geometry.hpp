@@ -12,10 +12,10 @@ enum class ShapeType { Box, Sphere, Cylinder, Capsule };
 
 /// @brief A primitive centred at its frame's origin; cylinders and capsules lie along z.
 struct Shape {
-  ShapeType type = ShapeType::Sphere;       ///< Which primitive.
+  ShapeType type = ShapeType::Sphere;                  ///< Which primitive.
   Eigen::Vector3d box_size = Eigen::Vector3d::Zero();  ///< Box: full extents along x, y, z (m).
-  double radius = 0.0;                      ///< Sphere, cylinder, capsule: radius (m).
-  double length = 0.0;                      ///< Cylinder: height; capsule: length of its core segment (m).
+  double radius = 0.0;                                 ///< Sphere, cylinder, capsule: radius (m).
+  double length = 0.0;                                 ///< Cylinder: height; capsule: length of its core segment (m).
 
   /// @brief A box with full extents x, y, z.
   static Shape box(double x, double y, double z);
@@ -37,7 +37,7 @@ std::string shapeTypeName(ShapeType type);
 
 /// @brief A shape placed in a frame (a link frame or the robot base frame).
 struct Primitive {
-  Shape shape;                                        ///< The shape.
+  Shape shape;                                             ///< The shape.
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< Shape frame in the parent frame.
 };
 

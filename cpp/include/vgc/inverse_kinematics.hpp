@@ -12,22 +12,22 @@ namespace vgc {
 
 /// @brief Options of solveIk.
 struct IkOptions {
-  int max_solutions = 4;               ///< Stop once this many distinct solutions are found.
-  int max_attempts = 64;               ///< Attempts: the first from the seed configuration, the rest random.
-  int max_iterations = 200;            ///< Damped least-squares iterations per attempt.
-  double position_tolerance = 1e-5;    ///< Accepted position error (m).
-  double orientation_tolerance = 1e-4; ///< Accepted rotation error (rad).
-  double distinct_tolerance = 1e-2;    ///< Solutions whose joints all differ by less (rad or m) are one.
-  double time_limit = 1.0;             ///< Wall-clock budget (s).
-  std::uint64_t seed = 0;              ///< Seed of the restart generator; equal seeds give equal results.
+  int max_solutions = 4;                ///< Stop once this many distinct solutions are found.
+  int max_attempts = 64;                ///< Attempts: the first from the seed configuration, the rest random.
+  int max_iterations = 200;             ///< Damped least-squares iterations per attempt.
+  double position_tolerance = 1e-5;     ///< Accepted position error (m).
+  double orientation_tolerance = 1e-4;  ///< Accepted rotation error (rad).
+  double distinct_tolerance = 1e-2;     ///< Solutions whose joints all differ by less (rad or m) are one.
+  double time_limit = 1.0;              ///< Wall-clock budget (s).
+  std::uint64_t seed = 0;               ///< Seed of the restart generator; equal seeds give equal results.
 };
 
 /// @brief What solveIk found.
 struct IkResult {
-  std::vector<Eigen::VectorXd> solutions;  ///< Full configurations reaching the target, in order found.
-  int attempts = 0;                        ///< Attempts made.
-  int iterations = 0;                      ///< Iterations over all attempts.
-  double solve_time = 0.0;                 ///< Wall-clock time (s).
+  std::vector<Eigen::VectorXd> solutions;              ///< Full configurations reaching the target, in order found.
+  int attempts = 0;                                    ///< Attempts made.
+  int iterations = 0;                                  ///< Iterations over all attempts.
+  double solve_time = 0.0;                             ///< Wall-clock time (s).
   bool success() const { return !solutions.empty(); }  ///< At least one solution.
 };
 
@@ -35,8 +35,7 @@ struct IkResult {
 ///
 /// Joints outside `joints` keep their values from `seed_configuration`, which also starts the
 /// first attempt. Continuous joints are wrapped into [-pi, pi].
-IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link,
-                 const Eigen::Isometry3d& target, const Eigen::VectorXd& seed_configuration,
-                 const IkOptions& options = {});
+IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
+                 const Eigen::VectorXd& seed_configuration, const IkOptions& options = {});
 
 }  // namespace vgc

@@ -2,9 +2,8 @@
 /// @file robot_model.hpp
 /// @brief A robot read from URDF (and optionally SRDF): kinematic tree, joints, groups, collision geometry.
 
-#include <kdl/tree.hpp>
-
 #include <Eigen/Core>
+#include <kdl/tree.hpp>
 #include <map>
 #include <set>
 #include <string>
@@ -20,22 +19,22 @@ enum class JointType { Revolute, Continuous, Prismatic };
 
 /// @brief A movable joint; its index is its position in the configuration vector.
 struct Joint {
-  std::string name;          ///< URDF name.
+  std::string name;                      ///< URDF name.
   JointType type = JointType::Revolute;  ///< Kind of motion.
-  double lower = 0.0;        ///< Lower position limit (-inf for continuous joints).
-  double upper = 0.0;        ///< Upper position limit (+inf for continuous joints).
-  double max_velocity = 0.0; ///< URDF velocity limit (rad/s or m/s); 0 when not given.
-  int child_link = -1;       ///< Index of the link this joint moves.
+  double lower = 0.0;                    ///< Lower position limit (-inf for continuous joints).
+  double upper = 0.0;                    ///< Upper position limit (+inf for continuous joints).
+  double max_velocity = 0.0;             ///< URDF velocity limit (rad/s or m/s); 0 when not given.
+  int child_link = -1;                   ///< Index of the link this joint moves.
 };
 
 /// @brief A link of the tree; links are stored parents before children.
 struct Link {
-  std::string name;                   ///< URDF name.
-  int parent = -1;                    ///< Parent link index (-1 for the root).
-  int joint = -1;                     ///< Index of the movable joint above this link (-1 if fixed or root).
-  std::string parent_joint;           ///< Name of the URDF joint above this link (empty for the root).
-  KDL::Segment segment;               ///< Joint and fixed offset from the parent link frame.
-  std::vector<Primitive> collision;   ///< Collision primitives in the link frame.
+  std::string name;                  ///< URDF name.
+  int parent = -1;                   ///< Parent link index (-1 for the root).
+  int joint = -1;                    ///< Index of the movable joint above this link (-1 if fixed or root).
+  std::string parent_joint;          ///< Name of the URDF joint above this link (empty for the root).
+  KDL::Segment segment;              ///< Joint and fixed offset from the parent link frame.
+  std::vector<Primitive> collision;  ///< Collision primitives in the link frame.
 };
 
 /// @brief A robot: kinematic tree (KDL, built from urdfdom), joints, planning groups, collision data.
@@ -44,8 +43,7 @@ struct Link {
 class RobotModel {
  public:
   /// @brief Reads a robot from URDF text and optional SRDF text; `source` names them in errors.
-  static RobotModel fromUrdf(const std::string& urdf, const std::string& srdf = {},
-                             const std::string& source = "urdf");
+  static RobotModel fromUrdf(const std::string& urdf, const std::string& srdf = {}, const std::string& source = "urdf");
   /// @brief Reads a robot from a URDF file and an optional SRDF file.
   static RobotModel fromFiles(const std::string& urdf_path, const std::string& srdf_path = {});
 
