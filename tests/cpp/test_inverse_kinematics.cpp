@@ -14,6 +14,7 @@ TEST(InverseKinematics, ReachesReachablePosesWithinLimitsAndDistinct) {
   std::mt19937_64 generator(3);
   IkOptions options;
   options.seed = 11;
+  options.time_limit = 60.0;  // the attempt count bounds the work; slow (sanitizer) builds must not time out
   for (int trial = 0; trial < 10; ++trial) {
     const Eigen::VectorXd truth = test::randomConfiguration(*robot, generator);
     const Eigen::Isometry3d target = linkPose(*robot, truth, gripper);
@@ -39,6 +40,7 @@ TEST(InverseKinematics, SameSeedSameSolutions) {
   target.translation() = Eigen::Vector3d(0.7, 0.1, 0.9);
   IkOptions options;
   options.seed = 5;
+  options.time_limit = 60.0;  // equal results need equal attempts, not a clock
   const auto a = solveIk(*robot, robot->group("arm"), gripper, target, robot->namedConfiguration("tuck"), options);
   const auto b = solveIk(*robot, robot->group("arm"), gripper, target, robot->namedConfiguration("tuck"), options);
   ASSERT_EQ(a.solutions.size(), b.solutions.size());
