@@ -53,7 +53,6 @@ PYBIND11_MODULE(_core, m) {
       .def_static("sphere", &Shape::sphere, py::arg("radius"))
       .def_static("cylinder", &Shape::cylinder, py::arg("radius"), py::arg("length"))
       .def_static("capsule", &Shape::capsule, py::arg("radius"), py::arg("length"))
-      .def("boundingRadius", &Shape::boundingRadius)
       .def("validate", &Shape::validate, py::arg("source"), py::arg("field"));
 
   py::class_<Primitive>(m, "Primitive")

@@ -130,7 +130,8 @@ Shape shapeFromUrdf(const urdf::Geometry& geometry, const std::string& source, c
 /// Builds a RobotModel from parsed URDF and SRDF (a friend, so RobotModel keeps no parsing code).
 class RobotModelReader {
  public:
-  static RobotModel read(const std::string& urdf, const std::string& srdf, const std::string& source) {
+  static RobotModel read(const std::string& urdf, const std::string& srdf, const std::string& source,
+                         const std::string& srdf_source) {
     checkUrdfStructure(urdf, source);
     urdf::ModelInterfaceSharedPtr parsed = urdf::parseURDF(urdf);
     if (!parsed) throw InvalidInput(source, "robot", "urdfdom could not read the description");
@@ -142,7 +143,7 @@ class RobotModelReader {
       if (joint->type == urdf::Joint::FIXED) model.fixed_joints_.insert(name);
     }
     addAdjacentPairs(model);
-    if (!srdf.empty()) readSrdf(model, srdf, source + " (srdf)");
+    if (!srdf.empty()) readSrdf(model, srdf, srdf_source);
     if (model.groups_.empty()) {
       std::vector<int> all(model.joints_.size());
       for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
@@ -242,6 +243,11 @@ class RobotModelReader {
       if (value == nullptr) throw InvalidInput(source, field, std::string("missing attribute '") + key + "'");
       return std::string(value);
     };
+    auto indexOf = [&](const std::map<std::string, int>& index, const std::string& name, const std::string& field) {
+      auto found = index.find(name);
+      if (found == index.end()) throw InvalidInput(source, field, "unknown or fixed name '" + name + "'");
+      return found->second;
+    };
     for (auto* passive = robot->FirstChildElement("passive_joint"); passive;
          passive = passive->NextSiblingElement("passive_joint")) {
       model.passive_joints_.insert(attribute(passive, "name", "passive_joint"));
@@ -252,13 +258,13 @@ class RobotModelReader {
       for (auto* joint = group->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
         const std::string joint_name = attribute(joint, "name", "group " + name + " joint");
         if (model.fixed_joints_.count(joint_name)) continue;
-        joints.push_back(model.jointIndex(joint_name, "group " + name + " joint"));
+        joints.push_back(indexOf(model.joint_index_, joint_name, "group " + name + " joint"));
       }
       for (auto* chain = group->FirstChildElement("chain"); chain; chain = chain->NextSiblingElement("chain")) {
-        const int base = model.linkIndex(attribute(chain, "base_link", "group " + name + " chain"),
-                                         "group " + name + " chain base_link");
-        const int tip = model.linkIndex(attribute(chain, "tip_link", "group " + name + " chain"),
-                                        "group " + name + " chain tip_link");
+        const int base = indexOf(model.link_index_, attribute(chain, "base_link", "group " + name + " chain"),
+                                 "group " + name + " chain base_link");
+        const int tip = indexOf(model.link_index_, attribute(chain, "tip_link", "group " + name + " chain"),
+                                "group " + name + " chain tip_link");
         const auto& base_chain = model.chains_[base];
         for (int joint : model.chains_[tip]) {
           if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) joints.push_back(joint);
@@ -273,7 +279,7 @@ class RobotModelReader {
       for (auto* joint = state->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
         const std::string field = "group_state " + name + " joint";
         const std::string joint_name = attribute(joint, "name", field);
-        const int index = model.jointIndex(joint_name, field);
+        const int index = indexOf(model.joint_index_, joint_name, field);
         double value = 0.0;
         if (joint->QueryDoubleAttribute("value", &value) != tinyxml2::XML_SUCCESS || !std::isfinite(value)) {
           throw InvalidInput(source, field + " " + joint_name, "value must be a finite number");
@@ -284,26 +290,23 @@ class RobotModelReader {
     }
     for (auto* pair = robot->FirstChildElement("disable_collisions"); pair;
          pair = pair->NextSiblingElement("disable_collisions")) {
-      const int a = model.linkIndex(attribute(pair, "link1", "disable_collisions"), "disable_collisions link1");
-      const int b = model.linkIndex(attribute(pair, "link2", "disable_collisions"), "disable_collisions link2");
+      const int a =
+          indexOf(model.link_index_, attribute(pair, "link1", "disable_collisions"), "disable_collisions link1");
+      const int b =
+          indexOf(model.link_index_, attribute(pair, "link2", "disable_collisions"), "disable_collisions link2");
       model.allowed_.insert({std::min(a, b), std::max(a, b)});
     }
   }
 };
 
 RobotModel RobotModel::fromUrdf(const std::string& urdf, const std::string& srdf, const std::string& source) {
-  return RobotModelReader::read(urdf, srdf, source);
+  return RobotModelReader::read(urdf, srdf, source, source + " (srdf)");
 }
 
 RobotModel RobotModel::fromFiles(const std::string& urdf_path, const std::string& srdf_path) {
   const std::string urdf = readFile(urdf_path, "urdf");
   const std::string srdf = srdf_path.empty() ? std::string() : readFile(srdf_path, "srdf");
-  try {
-    return RobotModelReader::read(urdf, srdf, urdf_path);
-  } catch (const InvalidInput& error) {
-    if (error.source() == urdf_path + " (srdf)") throw InvalidInput(srdf_path, error.field(), error.what());
-    throw;
-  }
+  return RobotModelReader::read(urdf, srdf, urdf_path, srdf_path);
 }
 
 int RobotModel::linkIndex(const std::string& name, const std::string& field) const {

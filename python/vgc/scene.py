@@ -6,6 +6,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
+from .errors import invalid
 from .robot import RobotModel
 
 OBJECT_TYPES = ("box", "cylinder", "sphere")
@@ -104,8 +105,6 @@ class Scene:
         for obj in self.objects:
             if obj.id == object_id:
                 return obj
-        from .errors import invalid
-
         raise invalid(self.source or self.name, "target", f"unknown object '{object_id}'")
 
     @property

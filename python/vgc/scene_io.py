@@ -230,7 +230,8 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
 
 
 def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
-    robot = robot_by_name("fetch", str(path))
+    robot_name = str(fields.get(data, "robot_model_name", "", default="fetch"))
+    robot = robot_by_name(robot_name, str(path))
     root = robot.links[0].name
     world = fields.get(data, "world", "", default={}, kind=dict)
     objects = []
@@ -269,7 +270,7 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
     return Scene(
         name=str(data.get("name") or path.stem),
         robot=robot,
-        robot_name="fetch",
+        robot_name=robot_name,
         start=start,
         group="arm_with_torso",
         objects=objects,

@@ -143,6 +143,19 @@ def test_bad_planning_scene_names_the_field(tmp_path):
     assert caught.value.field == "world.collision_objects[0].header.frame_id"
 
 
+def test_unknown_planning_scene_robot(tmp_path):
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_scene(write(tmp_path, {"robot_model_name": "pr2", "world": {}}))
+    assert caught.value.field == "robot"
+
+
+def test_bad_srdf_names_the_srdf(tmp_path):
+    srdf = write(tmp_path, "<robot name='fetch'><group name='g'><joint name='nope'/></group></robot>", "bad.srdf")
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_robot(vgc.robot.BUILTIN_ROBOTS["fetch"][0], srdf)
+    assert caught.value.source == str(srdf) and caught.value.field == "group g joint"
+
+
 def test_bad_urdf_raises_a_vgc_error(tmp_path):
     broken = write(tmp_path, "<robot name='r'><link name='a'>", "broken.urdf")
     with pytest.raises(vgc.InvalidInputError) as caught:

@@ -26,8 +26,6 @@ struct Shape {
   /// @brief A capsule: a segment of `length` along z swept by a sphere of `radius`.
   static Shape capsule(double radius, double length);
 
-  /// @brief Radius of the smallest sphere about the origin that holds the shape.
-  double boundingRadius() const;
   /// @brief Throws InvalidInput (naming `source` and `field`) unless all sizes are finite and positive.
   void validate(const std::string& source, const std::string& field) const;
 };
