@@ -2,7 +2,8 @@
 
 The reference description (``../shared/fetch/fetch.urdf``) gives the kinematic numbers and
 the collision meshes. Every mesh is replaced by the primitives (box, capsule, cylinder) of
-least volume, among a set of candidates, that contain all of its vertices plus a margin.
+least volume, among a set of candidates, that hold every vertex to within 4 mm (the gripper
+and fingers: every vertex, plus 1 mm).
 Run from the project root; it rewrites ``python/vgc/data/fetch/fetch.urdf``.
 """
 
@@ -122,8 +123,8 @@ def fit_single(points, margin):
 def split_points(triangles, axis, cut):
     """Vertices on each side of the plane x[axis] = cut, plus where triangle edges cross it.
 
-    A convex primitive holding a half's points holds every triangle piece on that side,
-    so the two primitives together enclose the whole surface, not only its vertices.
+    A convex primitive holding a half's points holds every triangle piece on that side (to
+    within the margin), so the two together cover the surface, not only its vertices.
     """
     vertices = triangles.reshape(-1, 3)
     start = triangles.reshape(-1, 3)

@@ -104,9 +104,10 @@ Eigen::Vector3d halfExtent(const Shape& shape) {
   return half;
 }
 
-Eigen::AlignedBox3d worldBox(const WorldObject& object) {
-  const Eigen::Vector3d extent = object.pose.linear().cwiseAbs() * halfExtent(object.shape);
-  return Eigen::AlignedBox3d(object.pose.translation() - extent, object.pose.translation() + extent);
+/// The axis-aligned box holding a shape of the given half extents at `pose`.
+Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& half_extent) {
+  const Eigen::Vector3d extent = pose.linear().cwiseAbs() * half_extent;
+  return Eigen::AlignedBox3d(pose.translation() - extent, pose.translation() + extent);
 }
 
 }  // namespace
@@ -153,8 +154,7 @@ struct CollisionModel::Impl {
     for (std::size_t i = 0; i < primitives.size(); ++i) {
       const Eigen::Isometry3d pose = poses[primitives[i].link] * primitives[i].local;
       placed.poses[i] = toFcl(pose);
-      const Eigen::Vector3d extent = pose.linear().cwiseAbs() * primitives[i].half_extent;
-      placed.boxes[i] = Eigen::AlignedBox3d(pose.translation() - extent, pose.translation() + extent);
+      placed.boxes[i] = boundingBox(pose, primitives[i].half_extent);
     }
     return placed;
   }
@@ -178,7 +178,8 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
       throw InvalidInput("CollisionModel", field, "duplicate id");
     object.shape.validate("CollisionModel", field);
     if (!object.pose.matrix().allFinite()) throw InvalidInput("CollisionModel", field + " pose", "not finite");
-    impl_->obstacles.push_back({makeGeometry(object.shape), toFcl(object.pose), worldBox(object)});
+    impl_->obstacles.push_back(
+        {makeGeometry(object.shape), toFcl(object.pose), boundingBox(object.pose, halfExtent(object.shape))});
   }
   const auto& links = robot_->links();
   for (std::size_t link = 0; link < links.size(); ++link) {

@@ -123,9 +123,10 @@ class Scene:
         model = self.collision_model
         distances = model.signedDistances(self.start, cutoff, False)
         closest = min(distances, key=lambda d: d.distance, default=None)
+        in_limits = bool(self.robot.withinLimits(self.start, 1e-9))
         report = {
-            "start_valid": bool(self.robot.withinLimits(self.start, 1e-9) and not model.inCollision(self.start)),
-            "start_in_limits": bool(self.robot.withinLimits(self.start, 1e-9)),
+            "start_valid": in_limits and not model.inCollision(self.start),
+            "start_in_limits": in_limits,
             "min_clearance": float(closest.distance) if closest else float(cutoff),
             "closest_pair": None,
         }
