@@ -21,9 +21,12 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(orocos_kdl REQUIRED)
 find_package(fcl REQUIRED)
+find_package(ompl REQUIRED)
+find_package(Boost REQUIRED CONFIG COMPONENTS serialization filesystem system)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 add_library(vgc_core STATIC
   cpp/src/geometry.cpp
@@ -31,9 +34,14 @@ add_library(vgc_core STATIC
   cpp/src/kinematics.cpp
   cpp/src/inverse_kinematics.cpp
   cpp/src/collision.cpp
+  cpp/src/trajectory_check.cpp
+  cpp/src/trajopt.cpp
+  cpp/src/rrt_connect.cpp
 )
-target_include_directories(vgc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${orocos_kdl_INCLUDE_DIRS})
-target_link_libraries(vgc_core PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} fcl PkgConfig::URDFDOM PkgConfig::TINYXML2)
+target_include_directories(vgc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${orocos_kdl_INCLUDE_DIRS}
+                                           ${OMPL_INCLUDE_DIRS})
+target_link_libraries(vgc_core PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} fcl PkgConfig::URDFDOM PkgConfig::TINYXML2
+                      PkgConfig::IPOPT ${OMPL_LIBRARIES} Boost::serialization Boost::filesystem Boost::system)
 target_compile_options(vgc_core PRIVATE -Wall -Wextra)
 
 # Paths the tests and benchmarks read: the shipped robot model and the read-only shared material.

@@ -9,6 +9,9 @@
 #include "vgc/inverse_kinematics.hpp"
 #include "vgc/kinematics.hpp"
 #include "vgc/robot_model.hpp"
+#include "vgc/rrt_connect.hpp"
+#include "vgc/trajectory_check.hpp"
+#include "vgc/trajopt.hpp"
 
 namespace py = pybind11;
 using namespace vgc;
@@ -53,6 +56,7 @@ PYBIND11_MODULE(_core, m) {
       .def_static("sphere", &Shape::sphere, py::arg("radius"))
       .def_static("cylinder", &Shape::cylinder, py::arg("radius"), py::arg("length"))
       .def_static("capsule", &Shape::capsule, py::arg("radius"), py::arg("length"))
+      .def("boundingRadius", &Shape::boundingRadius)
       .def("validate", &Shape::validate, py::arg("source"), py::arg("field"));
 
   py::class_<Primitive>(m, "Primitive")
@@ -162,6 +166,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("other_link", &SignedDistance::other_link)
       .def_readonly("primitive", &SignedDistance::primitive)
       .def_readonly("other_primitive", &SignedDistance::other_primitive)
+      .def_readonly("pair", &SignedDistance::pair)
       .def_readonly("distance", &SignedDistance::distance)
       .def_readonly("point", &SignedDistance::point)
       .def_readonly("other_point", &SignedDistance::other_point)
@@ -174,6 +179,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("robot", &CollisionModel::robotPtr)
       .def_property_readonly("objects", &CollisionModel::objects)
       .def("objectIndex", &CollisionModel::objectIndex, py::arg("id"))
+      .def("pairCount", &CollisionModel::pairCount)
+      .def("motionBound", &CollisionModel::motionBound, py::arg("joint_motion"))
       .def("inCollision", &CollisionModel::inCollision, py::arg("q"), py::call_guard<py::gil_scoped_release>())
       .def("signedDistances", &CollisionModel::signedDistances, py::arg("q"), py::arg("cutoff"),
            py::arg("with_gradients") = true, py::call_guard<py::gil_scoped_release>())
@@ -192,4 +199,97 @@ PYBIND11_MODULE(_core, m) {
         return py::make_tuple(distance, point_a, point_b);
       },
       py::arg("a"), py::arg("b"));
+
+  py::class_<TrajectoryCheckOptions>(m, "TrajectoryCheckOptions")
+      .def(py::init<>())
+      .def_readwrite("min_clearance", &TrajectoryCheckOptions::min_clearance)
+      .def_readwrite("query_cutoff", &TrajectoryCheckOptions::query_cutoff)
+      .def_readwrite("limit_tolerance", &TrajectoryCheckOptions::limit_tolerance)
+      .def_readwrite("max_queries_per_segment", &TrajectoryCheckOptions::max_queries_per_segment);
+
+  py::class_<TrajectoryCheck>(m, "TrajectoryCheck")
+      .def_readonly("valid", &TrajectoryCheck::valid)
+      .def_readonly("reason", &TrajectoryCheck::reason)
+      .def_readonly("segment", &TrajectoryCheck::segment)
+      .def_readonly("min_clearance", &TrajectoryCheck::min_clearance)
+      .def_readonly("queries", &TrajectoryCheck::queries);
+
+  m.def("checkTrajectory", &checkTrajectory, py::arg("model"), py::arg("trajectory"),
+        py::arg("options") = TrajectoryCheckOptions(), py::call_guard<py::gil_scoped_release>());
+
+  py::class_<CostWeights>(m, "CostWeights")
+      .def(py::init<>())
+      .def_readwrite("velocity", &CostWeights::velocity)
+      .def_readwrite("acceleration", &CostWeights::acceleration)
+      .def_readwrite("jerk", &CostWeights::jerk);
+
+  m.def("trajectoryCost", &trajectoryCost, py::arg("trajectory"), py::arg("weights") = CostWeights());
+
+  py::class_<TrajOptGoal>(m, "TrajOptGoal")
+      .def_static("jointGoal", &TrajOptGoal::jointGoal, py::arg("joints"))
+      .def_static(
+          "poseGoal", [](int link, const Eigen::Matrix4d& pose) { return TrajOptGoal::poseGoal(link, fromMatrix(pose)); },
+          py::arg("link"), py::arg("pose"))
+      .def_readonly("joints", &TrajOptGoal::joints)
+      .def_readonly("link", &TrajOptGoal::link)
+      .def_property_readonly("pose", [](const TrajOptGoal& g) { return toMatrix(g.pose); })
+      .def_property_readonly("is_pose", [](const TrajOptGoal& g) { return g.kind == TrajOptGoal::Kind::Pose; });
+
+  py::class_<TrajOptOptions>(m, "TrajOptOptions")
+      .def(py::init<>())
+      .def_readwrite("weights", &TrajOptOptions::weights)
+      .def_readwrite("safety_distance", &TrajOptOptions::safety_distance)
+      .def_readwrite("activation_margin", &TrajOptOptions::activation_margin)
+      .def_readwrite("interpolation_steps", &TrajOptOptions::interpolation_steps)
+      .def_readwrite("position_tolerance", &TrajOptOptions::position_tolerance)
+      .def_readwrite("orientation_tolerance", &TrajOptOptions::orientation_tolerance)
+      .def_readwrite("penalty", &TrajOptOptions::penalty)
+      .def_readwrite("penalty_growth", &TrajOptOptions::penalty_growth)
+      .def_readwrite("max_joint_step", &TrajOptOptions::max_joint_step)
+      .def_readwrite("max_iterations", &TrajOptOptions::max_iterations)
+      .def_readwrite("max_refinements", &TrajOptOptions::max_refinements)
+      .def_readwrite("time_limit", &TrajOptOptions::time_limit)
+      .def_readwrite("print_level", &TrajOptOptions::print_level);
+
+  py::class_<TrajOptResult>(m, "TrajOptResult")
+      .def_readonly("success", &TrajOptResult::success)
+      .def_readonly("status", &TrajOptResult::status)
+      .def_readonly("message", &TrajOptResult::message)
+      .def_readonly("trajectory", &TrajOptResult::trajectory)
+      .def_readonly("cost", &TrajOptResult::cost)
+      .def_readonly("iterations", &TrajOptResult::iterations)
+      .def_readonly("solves", &TrajOptResult::solves)
+      .def_readonly("solve_time", &TrajOptResult::solve_time)
+      .def_readonly("collision_violation", &TrajOptResult::collision_violation)
+      .def_readonly("goal_position_error", &TrajOptResult::goal_position_error)
+      .def_readonly("goal_orientation_error", &TrajOptResult::goal_orientation_error)
+      .def_readonly("joint_limit_violation", &TrajOptResult::joint_limit_violation)
+      .def_readonly("step_violation", &TrajOptResult::step_violation)
+      .def_readonly("constraint_violation", &TrajOptResult::constraint_violation)
+      .def_readonly("dense_check_passed", &TrajOptResult::dense_check_passed);
+
+  m.def("solveTrajOpt", &solveTrajOpt, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goal"),
+        py::arg("initial_trajectory"), py::arg("tolerance"), py::arg("waypoints"),
+        py::arg("options") = TrajOptOptions(), py::call_guard<py::gil_scoped_release>());
+
+  py::class_<RrtConnectOptions>(m, "RrtConnectOptions")
+      .def(py::init<>())
+      .def_readwrite("time_limit", &RrtConnectOptions::time_limit)
+      .def_readwrite("range", &RrtConnectOptions::range)
+      .def_readwrite("resolution", &RrtConnectOptions::resolution)
+      .def_readwrite("simplify", &RrtConnectOptions::simplify)
+      .def_readwrite("waypoints", &RrtConnectOptions::waypoints)
+      .def_readwrite("seed", &RrtConnectOptions::seed);
+
+  py::class_<RrtConnectResult>(m, "RrtConnectResult")
+      .def_readonly("success", &RrtConnectResult::success)
+      .def_readonly("status", &RrtConnectResult::status)
+      .def_readonly("path", &RrtConnectResult::path)
+      .def_readonly("trajectory", &RrtConnectResult::trajectory)
+      .def_readonly("cost", &RrtConnectResult::cost)
+      .def_readonly("planning_time", &RrtConnectResult::planning_time)
+      .def_readonly("goal_index", &RrtConnectResult::goal_index);
+
+  m.def("planRrtConnect", &planRrtConnect, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goals"),
+        py::arg("options") = RrtConnectOptions(), py::call_guard<py::gil_scoped_release>());
 }

@@ -140,6 +140,8 @@ struct CollisionModel::Impl {
   std::vector<RobotPrimitive> primitives;
   std::vector<Obstacle> obstacles;
   std::vector<std::pair<int, int>> self_pairs;  // primitive indices of non-allowed link pairs
+  // reach(j, p): how far (m) primitive p can move per unit of joint j (lever arm bound).
+  Eigen::MatrixXd reach;
 
   /// Robot primitives placed by forward kinematics, with their axis-aligned boxes in the base frame.
   struct Placed {
@@ -189,6 +191,7 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
                                    makeGeometry(primitive.shape), halfExtent(primitive.shape)});
     }
   }
+  computeReach();
   for (std::size_t a = 0; a < impl_->primitives.size(); ++a) {
     for (std::size_t b = a + 1; b < impl_->primitives.size(); ++b) {
       if (!robot_->isCollisionAllowed(impl_->primitives[a].link, impl_->primitives[b].link)) {
@@ -199,6 +202,37 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
 }
 
 CollisionModel::~CollisionModel() = default;
+
+void CollisionModel::computeReach() {
+  // A point of primitive p lies at most (sum of the segment offsets from joint j's link down to
+  // p's link) + (p's offset in its link) + (p's bounding radius) from joint j's origin, in any
+  // configuration; a revolute joint moves it by at most that per radian, a prismatic by 1 per metre.
+  const auto& links = robot_->links();
+  impl_->reach = Eigen::MatrixXd::Zero(robot_->dof(), static_cast<Eigen::Index>(impl_->primitives.size()));
+  for (std::size_t p = 0; p < impl_->primitives.size(); ++p) {
+    const auto& primitive = impl_->primitives[p];
+    const Shape& shape = links[primitive.link].collision[primitive.index].shape;
+    double lever = primitive.local.translation().norm() + shape.boundingRadius();
+    for (int link = primitive.link; link >= 0; link = links[link].parent) {
+      const int joint = links[link].joint;
+      if (joint >= 0) {
+        impl_->reach(joint, p) = robot_->joints()[joint].type == JointType::Prismatic ? 1.0 : lever;
+      }
+      lever += links[link].segment.getFrameToTip().p.Norm();
+    }
+  }
+}
+
+int CollisionModel::pairCount() const {
+  return static_cast<int>(impl_->primitives.size() * impl_->obstacles.size() + impl_->self_pairs.size());
+}
+
+double CollisionModel::motionBound(const Eigen::VectorXd& joint_motion) const {
+  if (joint_motion.size() != robot_->dof()) {
+    throw InvalidInput("motionBound", "joint_motion", "expected " + std::to_string(robot_->dof()) + " values");
+  }
+  return (joint_motion.cwiseAbs().transpose() * impl_->reach).maxCoeff();
+}
 
 int CollisionModel::objectIndex(const std::string& id) const {
   for (std::size_t i = 0; i < objects_.size(); ++i) {
@@ -260,14 +294,18 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
       entry.link = primitive.link;
       entry.primitive = primitive.index;
       entry.object = static_cast<int>(k);
+      entry.pair = static_cast<int>(i * impl_->obstacles.size() + k);
       entry.distance = signedDistance(*primitive.geometry, placed.poses[i], *obstacle.geometry, obstacle.pose,
                                       entry.point, entry.other_point);
       if (entry.distance <= cutoff) finish(entry, obstacle.pose.translation());
     }
   }
-  for (const auto& [a, b] : impl_->self_pairs) {
+  const int first_self_pair = static_cast<int>(impl_->primitives.size() * impl_->obstacles.size());
+  for (std::size_t s = 0; s < impl_->self_pairs.size(); ++s) {
+    const auto [a, b] = impl_->self_pairs[s];
     if (boxGap(placed.boxes[a], placed.boxes[b]) > cutoff) continue;
     SignedDistance entry;
+    entry.pair = first_self_pair + static_cast<int>(s);
     entry.link = impl_->primitives[a].link;
     entry.primitive = impl_->primitives[a].index;
     entry.other_link = impl_->primitives[b].link;

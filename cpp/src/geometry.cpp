@@ -34,6 +34,20 @@ Shape Shape::capsule(double radius, double length) {
   return shape;
 }
 
+double Shape::boundingRadius() const {
+  switch (type) {
+    case ShapeType::Box:
+      return 0.5 * box_size.norm();
+    case ShapeType::Sphere:
+      return radius;
+    case ShapeType::Cylinder:
+      return std::hypot(radius, 0.5 * length);
+    case ShapeType::Capsule:
+      return radius + 0.5 * length;
+  }
+  return 0.0;
+}
+
 void Shape::validate(const std::string& source, const std::string& field) const {
   auto require_positive = [&](double value, const char* what) {
     if (!std::isfinite(value) || value <= 0.0) {

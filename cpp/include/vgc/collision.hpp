@@ -26,6 +26,7 @@ struct SignedDistance {
   int other_link = -1;                              ///< Other robot link of a self pair, or -1.
   int primitive = 0;                                ///< Index of the primitive within `link`'s collision geometry.
   int other_primitive = 0;                          ///< Index of the primitive within `other_link` (self pairs).
+  int pair = -1;  ///< Index of this primitive pair among the model's `pairCount()` pairs.
   double distance = 0.0;                            ///< Signed distance (m): negative in penetration.
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< Witness point on `link` (base frame).
   Eigen::Vector3d other_point = Eigen::Vector3d::Zero();  ///< Witness point on the other body.
@@ -51,6 +52,12 @@ class CollisionModel {
   /// @brief Index of an obstacle; throws InvalidInput when unknown.
   int objectIndex(const std::string& id) const;
 
+  /// @brief Number of checked primitive pairs (robot x obstacle, then non-allowed self pairs).
+  int pairCount() const;
+  /// @brief An upper bound (m) on how far any point of the robot moves along a straight joint-space
+  /// motion of |dq| = `joint_motion` (absolute joint displacements, all joints), whatever the start.
+  double motionBound(const Eigen::VectorXd& joint_motion) const;
+
   /// @brief True when any robot primitive touches an obstacle or a non-allowed robot primitive.
   bool inCollision(const Eigen::VectorXd& q) const;
   /// @brief All robot/obstacle and non-allowed self pairs closer than `cutoff` (m), with gradients.
@@ -65,6 +72,7 @@ class CollisionModel {
                                                                 bool with_gradients = true) const;
 
  private:
+  void computeReach();
   struct Impl;
   std::shared_ptr<const RobotModel> robot_;
   std::vector<WorldObject> objects_;

@@ -26,6 +26,8 @@ struct Shape {
   /// @brief A capsule: a segment of `length` along z swept by a sphere of `radius`.
   static Shape capsule(double radius, double length);
 
+  /// @brief Radius of the smallest sphere about the shape's origin that holds it.
+  double boundingRadius() const;
   /// @brief Throws InvalidInput (naming `source` and `field`) unless all sizes are finite and positive.
   void validate(const std::string& source, const std::string& field) const;
 };

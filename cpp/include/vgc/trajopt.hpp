@@ -1,0 +1,82 @@
+#pragma once
+/// @file trajopt.hpp
+/// @brief A TrajOpt-style trajectory optimiser on Ipopt: smooth, collision-free, reaching a goal.
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "vgc/collision.hpp"
+
+namespace vgc {
+
+/// @brief Weights of the trajectory cost: sums of squared first, second and third differences.
+struct CostWeights {
+  double velocity = 1.0;      ///< Weight of squared joint velocity (first differences).
+  double acceleration = 1.0;  ///< Weight of squared joint acceleration (second differences).
+  double jerk = 1.0;          ///< Weight of squared joint jerk (third differences).
+};
+
+/// @brief The paper's trajectory cost of a waypoints x joints array (unit time step).
+double trajectoryCost(const Eigen::MatrixXd& trajectory, const CostWeights& weights = {});
+
+/// @brief Where the trajectory must end: a joint configuration of the group, or a link pose.
+struct TrajOptGoal {
+  enum class Kind { Joints, Pose };
+  Kind kind = Kind::Joints;                                ///< Which kind of goal.
+  Eigen::VectorXd joints;                                  ///< Joint goal, in group order.
+  int link = -1;                                           ///< Pose goal: the link that must reach `pose`.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< Pose goal in the robot base frame.
+
+  /// @brief A joint-configuration goal (group order).
+  static TrajOptGoal jointGoal(const Eigen::VectorXd& joints);
+  /// @brief A 6-D pose goal for `link`.
+  static TrajOptGoal poseGoal(int link, const Eigen::Isometry3d& pose);
+};
+
+/// @brief Options of solveTrajOpt.
+struct TrajOptOptions {
+  CostWeights weights;                 ///< Cost weights (the reported cost always uses 1, 1, 1).
+  double safety_distance = 0.01;       ///< d_safe: every pair keeps at least this signed distance (m).
+  double activation_margin = 0.05;     ///< Distances are computed up to d_safe plus this (m).
+  int interpolation_steps = 2;         ///< Collision constraints at this many points between waypoints.
+  double position_tolerance = 1e-3;    ///< Pose goal: allowed position error (m).
+  double orientation_tolerance = 1e-2; ///< Pose goal: allowed rotation error (rad, per axis of the log map).
+  double penalty = 1e4;                ///< rho: cost per squared metre a pair falls short of d_safe.
+  double penalty_growth = 10.0;        ///< Factor on rho between solves while a pair falls short by more than mu.
+  double max_joint_step = 0.3;         ///< Largest joint change between waypoints (rad or m); 0 = none.
+  int max_iterations = 300;            ///< Ipopt iterations per solve.
+  int max_refinements = 4;             ///< Re-solves with a stiffer penalty or denser samples.
+  double time_limit = 10.0;            ///< Wall-clock budget of the whole call (s).
+  int print_level = 0;                 ///< Ipopt's print level (0 = silent).
+};
+
+/// @brief What solveTrajOpt found. Violations are maxima over the whole trajectory.
+struct TrajOptResult {
+  bool success = false;            ///< Violations within the tolerance and the dense check passed.
+  std::string status;              ///< Ipopt's final status, or why the call stopped.
+  std::string message;             ///< Why it failed (empty on success).
+  Eigen::MatrixXd trajectory;      ///< N x joints, group order; row 0 is the start.
+  double cost = 0.0;               ///< trajectoryCost with unit weights.
+  int iterations = 0;              ///< Ipopt iterations over all solves.
+  int solves = 0;                  ///< Ipopt solves (1 + refinements).
+  double solve_time = 0.0;         ///< Wall-clock time (s).
+  double collision_violation = 0.0;    ///< max(0, d_safe - signed distance) at the sampled points (m).
+  double goal_position_error = 0.0;    ///< Pose goal: final position error (m); joint goal: max joint error.
+  double goal_orientation_error = 0.0; ///< Pose goal: final rotation error (rad).
+  double joint_limit_violation = 0.0;  ///< Largest joint-limit excess.
+  double step_violation = 0.0;         ///< Largest excess over max_joint_step.
+  double constraint_violation = 0.0;   ///< Largest of the above, goal errors measured beyond their tolerances.
+  bool dense_check_passed = false;     ///< checkTrajectory passed on the result.
+};
+
+/// @brief Optimises a trajectory for the group `joints` from `start` (full configuration) to `goal`.
+///
+/// The paper's five inputs: start, goal, initial trajectory (N x joints; empty: straight line
+/// in joint space to the joint goal, or to the IK solution nearest the start for a pose goal),
+/// constraint tolerance `tolerance` (mu), and number of waypoints `waypoints` (N).
+TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
+                           const TrajOptGoal& goal, const Eigen::MatrixXd& initial_trajectory, double tolerance,
+                           int waypoints, const TrajOptOptions& options = {});
+
+}  // namespace vgc

@@ -1,0 +1,157 @@
+#include "vgc/rrt_connect.hpp"
+
+#include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/datastructures/NearestNeighborsLinear.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "vgc/errors.hpp"
+#include "vgc/trajectory_check.hpp"
+#include "vgc/trajopt.hpp"
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace vgc {
+namespace {
+
+/// A uniform sampler whose generator is seeded per query (OMPL's global seed is per process).
+class SeededSampler : public ob::RealVectorStateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, std::uint32_t seed) : ob::RealVectorStateSampler(space) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+/// OMPL's simplifier with a seeded generator.
+class SeededSimplifier : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint32_t seed) : og::PathSimplifier(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+}  // namespace
+
+RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
+                                const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
+                                const RrtConnectOptions& options) {
+  const auto clock_start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
+  const RobotModel& robot = model.robot();
+  robot.checkConfiguration(start, "start");
+  const int m = static_cast<int>(joints.size());
+  if (m == 0) throw InvalidInput("planRrtConnect", "joints", "no joints to plan for");
+  for (int joint : joints) {
+    if (joint < 0 || joint >= robot.dof()) throw InvalidInput("planRrtConnect", "joints", "index out of range");
+  }
+  if (goals.empty()) throw InvalidInput("planRrtConnect", "goals", "no goal configuration");
+  for (const auto& goal : goals) {
+    if (goal.size() != m || !goal.allFinite()) {
+      throw InvalidInput("planRrtConnect", "goals", "each goal needs " + std::to_string(m) + " finite values");
+    }
+  }
+  if (!(options.time_limit > 0.0) || options.waypoints < 2 || !(options.range >= 0.0) ||
+      !(options.resolution > 0.0 && options.resolution < 1.0)) {
+    throw InvalidInput("RrtConnectOptions", "options", "time_limit > 0, waypoints >= 2, range >= 0, 0 < resolution < 1");
+  }
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+
+  auto toFull = [&](const ob::State* state) {
+    Eigen::VectorXd q = start;
+    const auto* values = state->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (int j = 0; j < m; ++j) q[joints[j]] = values[j];
+    return q;
+  };
+  auto space = std::make_shared<ob::RealVectorStateSpace>(m);
+  ob::RealVectorBounds bounds(m);
+  for (int j = 0; j < m; ++j) {
+    const Joint& joint = robot.joints()[joints[j]];
+    double lower = std::isfinite(joint.lower) ? joint.lower : -M_PI;
+    double upper = std::isfinite(joint.upper) ? joint.upper : M_PI;
+    lower = std::min(lower, start[joints[j]]), upper = std::max(upper, start[joints[j]]);
+    for (const auto& goal : goals) lower = std::min(lower, goal[j]), upper = std::max(upper, goal[j]);
+    bounds.setLow(j, lower);
+    bounds.setHigh(j, upper);
+  }
+  space->setBounds(bounds);
+  space->setStateSamplerAllocator(
+      [seed = options.seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
+  og::SimpleSetup setup(space);
+  const ob::SpaceInformationPtr si = setup.getSpaceInformation();
+  setup.setStateValidityChecker([&](const ob::State* state) {
+    const Eigen::VectorXd q = toFull(state);
+    return robot.withinLimits(q) && !model.inCollision(q);
+  });
+  // Planning checks motions at a fixed resolution (fast); the returned path is certified by the
+  // dense check, and a path that fails it is not a success.
+  si->setStateValidityCheckingResolution(options.resolution);
+  si->setup();
+
+  RrtConnectResult result;
+  ob::ScopedState<> start_state(space);
+  for (int j = 0; j < m; ++j) start_state[j] = start[joints[j]];
+  if (!si->isValid(start_state.get())) {
+    result.status = "invalid_start";
+    result.planning_time = elapsed();
+    return result;
+  }
+  auto goal_states = std::make_shared<ob::GoalStates>(si);
+  std::vector<int> goal_indices;
+  for (std::size_t g = 0; g < goals.size(); ++g) {
+    ob::ScopedState<> state(space);
+    for (int j = 0; j < m; ++j) state[j] = goals[g][j];
+    if (si->isValid(state.get())) goal_states->addState(state), goal_indices.push_back(static_cast<int>(g));
+  }
+  if (goal_indices.empty()) {
+    result.status = "invalid_goal";
+    result.planning_time = elapsed();
+    return result;
+  }
+  setup.setStartState(start_state);
+  setup.setGoal(goal_states);
+  auto planner = std::make_shared<og::RRTConnect>(si);
+  planner->setNearestNeighbors<ompl::NearestNeighborsLinear>();  // no hidden generators: seeded queries repeat
+  if (options.range > 0.0) planner->setRange(options.range);
+  setup.setPlanner(planner);
+  const ob::PlannerStatus status = setup.solve(options.time_limit);
+  result.status = status.asString();
+  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+    result.planning_time = elapsed();
+    return result;
+  }
+  og::PathGeometric path = setup.getSolutionPath();
+  if (options.simplify) SeededSimplifier(si, options.seed).simplifyMax(path);
+  auto toMatrix = [&](const og::PathGeometric& p) {
+    Eigen::MatrixXd out(p.getStateCount(), m);
+    for (std::size_t i = 0; i < p.getStateCount(); ++i) {
+      const auto* values = p.getState(i)->as<ob::RealVectorStateSpace::StateType>()->values;
+      for (int j = 0; j < m; ++j) out(static_cast<Eigen::Index>(i), j) = values[j];
+    }
+    return out;
+  };
+  result.path = toMatrix(path);
+  // Which goal: the nearest to the path's end.
+  double nearest = INFINITY;
+  for (int g : goal_indices) {
+    const double d = (goals[g] - result.path.bottomRows(1).transpose()).norm();
+    if (d < nearest) nearest = d, result.goal_index = g;
+  }
+  path.interpolate(static_cast<unsigned int>(options.waypoints));  // keeps every vertex
+  result.trajectory = toMatrix(path);
+  result.cost = trajectoryCost(result.trajectory);
+  Eigen::MatrixXd full = start.transpose().replicate(result.trajectory.rows(), 1);
+  for (int j = 0; j < m; ++j) full.col(joints[j]) = result.trajectory.col(j);
+  result.success = checkTrajectory(model, full).valid;
+  if (!result.success) result.status = "dense_check_failed";
+  result.planning_time = elapsed();
+  return result;
+}
+
+}  // namespace vgc
