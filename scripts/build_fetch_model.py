@@ -27,6 +27,10 @@ ALLOWED_OUTSIDE = 0.005
 CONTACT_LINKS = {"gripper_link", "l_gripper_finger_link", "r_gripper_finger_link"}
 CONTACT_MARGIN = 0.001
 SPLIT_GAIN = 0.85  # a second primitive must cut the volume to this fraction; each costs queries
+# Moving links get boxes only: FCL measures box-box penetration exactly (separating axes), but
+# penetration of cylinders and capsules only approximately (MPR), which jumps and misleads the
+# optimiser. Links no joint moves (the round base) may use any primitive.
+STATIC_LINKS = {"base_link", "torso_fixed_link"}
 CONTINUOUS_JOINTS = {"upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"}
 AXES = np.eye(3)
 
@@ -112,9 +116,9 @@ def fit_round(points, axis, capsule, margin):
     return best
 
 
-def fit_single(points, margin):
+def fit_single(points, margin, round_shapes=False):
     candidates = [fit_box(points, margin)]
-    for axis in range(3):
+    for axis in range(3) if round_shapes else []:
         candidates.append(fit_round(points, axis, True, margin))
         candidates.append(fit_round(points, axis, False, margin))
     return min(candidates, key=lambda c: c[1])
@@ -138,21 +142,21 @@ def split_points(triangles, axis, cut):
     return lower, upper
 
 
-def fit_link(triangles, margin, allow_split):
+def fit_link(triangles, margin, allow_split, round_shapes):
     """Best of one primitive or two (the surface split by a plane normal to a link axis).
 
     A second primitive is used only where it saves SPLIT_GAIN of the volume: every
     primitive costs collision queries at every waypoint.
     """
     points = np.unique(triangles.reshape(-1, 3), axis=0)
-    best_shapes, best_volume = fit_single(points, margin)
+    best_shapes, best_volume = fit_single(points, margin, round_shapes)
     best_shapes = [best_shapes]
     single_volume = best_volume
     for axis, fraction in itertools.product(range(3), np.linspace(0.2, 0.8, 13) if allow_split else []):
         lower, upper = split_points(triangles, axis, np.quantile(points[:, axis], fraction))
         if len(lower) < 4 or len(upper) < 4:
             continue
-        (a, va), (b, vb) = fit_single(lower, margin), fit_single(upper, margin)
+        (a, va), (b, vb) = fit_single(lower, margin, round_shapes), fit_single(upper, margin, round_shapes)
         if va + vb < min(best_volume, SPLIT_GAIN * single_volume):
             best_shapes, best_volume = [a, b], va + vb
     return best_shapes, best_volume
@@ -219,7 +223,8 @@ def main():
             triangles = read_stl_triangles(mesh_file) + offset
             points = np.unique(triangles.reshape(-1, 3), axis=0)
             small = link.get("name") in CONTACT_LINKS
-            shapes, volume = fit_link(triangles, CONTACT_MARGIN if small else MARGIN, allow_split=not small)
+            margin = CONTACT_MARGIN if small else MARGIN
+            shapes, volume = fit_link(triangles, margin, not small, link.get("name") in STATIC_LINKS)
             outside = np.full(len(points), np.inf)
             for index, shape in enumerate(shapes):
                 outside = np.minimum(outside, outside_distance(shape, points))

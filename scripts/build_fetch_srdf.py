@@ -24,8 +24,8 @@ ARM = [
 NAMED = {
     # MotionBenchMaker's start state: the arm tucked inside the base footprint.
     "tuck": {"torso_lift_joint": 0.1, **dict(zip(ARM, [1.32, 1.4, -0.2, 1.72, 0.0, 1.66, 0.0], strict=True))},
-    # The arm raised in front of the robot, gripper forward at table height: an easy start.
-    "ready": {"torso_lift_joint": 0.2, **dict(zip(ARM, [0.0, -0.6, 0.0, 1.6, 0.0, 0.6, 0.0], strict=True))},
+    # The gripper pointing forward 0.9 m out, 0.9 m up, elbow raised: an easy start above a table.
+    "ready": {"torso_lift_joint": 0.2, **dict(zip(ARM, [0.0, -0.6, 0.0, 1.7, 0.0, -1.1, 0.0], strict=True))},
     # Every joint at zero: the arm stretched straight forward.
     "zero": {"torso_lift_joint": 0.0, **dict.fromkeys(ARM, 0.0)},
 }

@@ -62,7 +62,8 @@ double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& 
     point_b = result.nearest_points[1];
     return result.min_distance;
   }
-  fcl::CollisionRequestd contact_request(1, true);
+  // Box-box contacts come as a manifold of points with their own depths: take the deepest.
+  fcl::CollisionRequestd contact_request(8, true);
   fcl::CollisionResultd contact_result;
   fcl::collide(&a, ta, &b, tb, contact_request, contact_result);
   if (contact_result.numContacts() == 0) {
@@ -71,7 +72,13 @@ double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& 
     point_b = result.nearest_points[1];
     return std::max(result.min_distance, 0.0);
   }
-  const auto& contact = contact_result.getContact(0);
+  std::size_t deepest = 0;
+  for (std::size_t i = 1; i < contact_result.numContacts(); ++i) {
+    if (contact_result.getContact(i).penetration_depth > contact_result.getContact(deepest).penetration_depth) {
+      deepest = i;
+    }
+  }
+  const auto& contact = contact_result.getContact(deepest);
   // FCL's contact normal points from the first body into the second; pos lies midway.
   point_a = contact.pos + 0.5 * contact.penetration_depth * contact.normal;
   point_b = contact.pos - 0.5 * contact.penetration_depth * contact.normal;

@@ -15,6 +15,16 @@ inline std::shared_ptr<const RobotModel> fetch() {
   return robot;
 }
 
+/// A robot with one prismatic joint along x (limits +-2 m) carrying a sphere of radius 0.1.
+inline std::shared_ptr<const RobotModel> slider() {
+  static auto robot = std::make_shared<const RobotModel>(RobotModel::fromUrdf(R"(
+    <robot name="slider"><link name="base"/>
+      <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+      <joint name="x" type="prismatic"><parent link="base"/><child link="ball"/><axis xyz="1 0 0"/>
+        <limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>)"));
+  return robot;
+}
+
 /// Uniform within the limits; continuous joints within [-pi, pi].
 inline Eigen::VectorXd randomConfiguration(const RobotModel& robot, std::mt19937_64& generator) {
   Eigen::VectorXd q(robot.dof());

@@ -18,16 +18,6 @@ Primitive at(const Shape& shape, double x, double y = 0.0, double z = 0.0, doubl
   return primitive;
 }
 
-/// A robot with one prismatic joint along x carrying a sphere of radius 0.1.
-std::shared_ptr<const RobotModel> slider() {
-  static auto robot = std::make_shared<const RobotModel>(RobotModel::fromUrdf(R"(
-    <robot name="slider"><link name="base"/>
-      <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
-      <joint name="x" type="prismatic"><parent link="base"/><child link="ball"/><axis xyz="1 0 0"/>
-        <limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>)"));
-  return robot;
-}
-
 }  // namespace
 
 TEST(PrimitiveSignedDistance, SphereAndBoxMatchAnalyticValues) {
@@ -78,7 +68,7 @@ TEST(PrimitiveSignedDistance, FortyFiveDegreeBoxAgainstEveryShape) {
 TEST(CollisionModel, SliderDistanceAndGradientAreAnalytic) {
   WorldObject wall{"wall", Shape::box(0.2, 1.0, 1.0), Eigen::Isometry3d::Identity()};
   wall.pose.translation().x() = 1.0;  // faces at x = 0.9 and 1.1
-  const CollisionModel model(slider(), {wall});
+  const CollisionModel model(test::slider(), {wall});
   for (double x : {0.0, 0.5, 0.75, 0.85, 0.95}) {
     const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, x);
     const auto distances = model.signedDistances(q, 10.0);
@@ -162,10 +152,10 @@ TEST(CollisionModel, BatchEqualsSingleQueries) {
 
 TEST(CollisionModel, RejectsDuplicateIdsAndBadShapes) {
   WorldObject a{"a", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
-  EXPECT_THROW(CollisionModel(slider(), {a, a}), InvalidInput);
+  EXPECT_THROW(CollisionModel(test::slider(), {a, a}), InvalidInput);
   WorldObject bad{"bad", Shape::box(0.1, -0.1, 0.1), Eigen::Isometry3d::Identity()};
-  EXPECT_THROW(CollisionModel(slider(), {bad}), InvalidInput);
-  const CollisionModel model(slider(), {a});
+  EXPECT_THROW(CollisionModel(test::slider(), {bad}), InvalidInput);
+  const CollisionModel model(test::slider(), {a});
   EXPECT_THROW(model.inCollision(Eigen::VectorXd::Zero(3)), InvalidInput);
   EXPECT_THROW(model.objectIndex("nope"), InvalidInput);
 }

@@ -164,16 +164,10 @@
     <limit effort="25.7" lower="-2.16" upper="2.16" velocity="2.268" />
   </joint>
   <link name="wrist_roll_link">
-    <collision name="wrist_roll_link_cylinder_0">
-      <origin xyz="-0.007619 0.000121 0.000016" rpy="1.5707963268 -0.0000000000 1.5707963268" />
+    <collision name="wrist_roll_link_box_0">
+      <origin xyz="-0.001735 0.000000 0.000495" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <cylinder radius="0.050003" length="0.025105" />
-      </geometry>
-    </collision>
-    <collision name="wrist_roll_link_cylinder_1">
-      <origin xyz="0.013646 -0.000100 -0.000016" rpy="1.5707963268 -0.0000000000 1.5707963268" />
-      <geometry>
-        <cylinder radius="0.048776" length="0.006111" />
+        <box size="0.037911 0.098652 0.099617" />
       </geometry>
     </collision>
   </link>

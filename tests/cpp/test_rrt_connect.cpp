@@ -1,0 +1,59 @@
+#include <gtest/gtest.h>
+
+#include "support.hpp"
+#include "vgc/errors.hpp"
+#include "vgc/rrt_connect.hpp"
+#include "vgc/trajectory_check.hpp"
+
+using namespace vgc;
+
+namespace {
+
+std::vector<WorldObject> shelfScene() {
+  WorldObject shelf{"shelf", Shape::box(0.5, 1.0, 0.03), Eigen::Isometry3d::Identity()};
+  shelf.pose.translation() = Eigen::Vector3d(0.85, 0.0, 1.25);
+  return {shelf};
+}
+
+Eigen::VectorXd groupOf(const Eigen::VectorXd& full, const std::vector<int>& joints) {
+  Eigen::VectorXd group(joints.size());
+  for (std::size_t j = 0; j < joints.size(); ++j) group[j] = full[joints[j]];
+  return group;
+}
+
+}  // namespace
+
+TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
+  const auto robot = test::fetch();
+  const CollisionModel model(robot, shelfScene());
+  const auto& joints = robot->group("arm_with_torso");
+  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
+  Eigen::VectorXd goal = groupOf(robot->namedConfiguration("ready"), joints);
+  RrtConnectOptions options;
+  options.seed = 42;
+  options.time_limit = 5.0;
+  const RrtConnectResult a = planRrtConnect(model, joints, start, {goal}, options);
+  ASSERT_TRUE(a.success) << a.status;
+  EXPECT_LT((a.trajectory.row(0).transpose() - groupOf(start, joints)).norm(), 1e-12);
+  EXPECT_LT((a.trajectory.bottomRows(1).transpose() - goal).norm(), 1e-12);
+  EXPECT_GE(a.trajectory.rows(), options.waypoints);
+  Eigen::MatrixXd full = start.transpose().replicate(a.trajectory.rows(), 1);
+  for (std::size_t j = 0; j < joints.size(); ++j) full.col(joints[j]) = a.trajectory.col(j);
+  EXPECT_TRUE(checkTrajectory(model, full).valid);
+  const RrtConnectResult b = planRrtConnect(model, joints, start, {goal}, options);
+  ASSERT_TRUE(b.success);
+  EXPECT_EQ(a.trajectory, b.trajectory);
+}
+
+TEST(RrtConnect, InvalidGoalsAndStartsAreReported) {
+  const auto robot = test::fetch();
+  WorldObject block{"block", Shape::box(3.0, 3.0, 3.0), Eigen::Isometry3d::Identity()};
+  const CollisionModel blocked(robot, {block});
+  const auto& joints = robot->group("arm");
+  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
+  const RrtConnectResult result = planRrtConnect(blocked, joints, start, {groupOf(start, joints)});
+  EXPECT_FALSE(result.success);
+  EXPECT_EQ(result.status, "invalid_start");
+  EXPECT_THROW(planRrtConnect(blocked, joints, start, {}), InvalidInput);
+  EXPECT_THROW(planRrtConnect(blocked, joints, start, {Eigen::VectorXd::Zero(3)}), InvalidInput);
+}
