@@ -228,7 +228,8 @@ PYBIND11_MODULE(_core, m) {
   py::class_<TrajOptGoal>(m, "TrajOptGoal")
       .def_static("jointGoal", &TrajOptGoal::jointGoal, py::arg("joints"))
       .def_static(
-          "poseGoal", [](int link, const Eigen::Matrix4d& pose) { return TrajOptGoal::poseGoal(link, fromMatrix(pose)); },
+          "poseGoal",
+          [](int link, const Eigen::Matrix4d& pose) { return TrajOptGoal::poseGoal(link, fromMatrix(pose)); },
           py::arg("link"), py::arg("pose"))
       .def_readonly("joints", &TrajOptGoal::joints)
       .def_readonly("link", &TrajOptGoal::link)

@@ -235,10 +235,20 @@ int CollisionModel::pairCount() const {
 }
 
 double CollisionModel::motionBound(const Eigen::VectorXd& joint_motion) const {
+  return linkMotionBounds(joint_motion).maxCoeff();
+}
+
+Eigen::VectorXd CollisionModel::linkMotionBounds(const Eigen::VectorXd& joint_motion) const {
   if (joint_motion.size() != robot_->dof()) {
     throw InvalidInput("motionBound", "joint_motion", "expected " + std::to_string(robot_->dof()) + " values");
   }
-  return (joint_motion.cwiseAbs().transpose() * impl_->reach).maxCoeff();
+  const Eigen::RowVectorXd per_primitive = joint_motion.cwiseAbs().transpose() * impl_->reach;
+  Eigen::VectorXd bounds = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot_->links().size()));
+  for (std::size_t p = 0; p < impl_->primitives.size(); ++p) {
+    double& bound = bounds[impl_->primitives[p].link];
+    bound = std::max(bound, per_primitive[static_cast<Eigen::Index>(p)]);
+  }
+  return bounds;
 }
 
 int CollisionModel::objectIndex(const std::string& id) const {

@@ -1,5 +1,6 @@
 #include "vgc/rrt_connect.hpp"
 
+#include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/goals/GoalStates.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/datastructures/NearestNeighborsLinear.h>
@@ -37,6 +38,28 @@ class SeededSimplifier : public og::PathSimplifier {
   }
 };
 
+/// Discrete checks at the planning resolution first (cheap rejection), then vgc's certified
+/// check (conservative advancement) for motions that pass: a tree edge is never a near miss.
+class CertifiedMotionValidator : public ob::DiscreteMotionValidator {
+ public:
+  CertifiedMotionValidator(const ob::SpaceInformationPtr& si,
+                           std::function<bool(const ob::State*, const ob::State*)> certify)
+      : ob::DiscreteMotionValidator(si), certify_(std::move(certify)) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    return ob::DiscreteMotionValidator::checkMotion(s1, s2) && certify_(s1, s2);
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    if (!ob::DiscreteMotionValidator::checkMotion(s1, s2, last_valid)) return false;
+    if (certify_(s1, s2)) return true;
+    if (last_valid.first != nullptr) si_->copyState(last_valid.first, s1);
+    last_valid.second = 0.0;
+    return false;
+  }
+
+ private:
+  std::function<bool(const ob::State*, const ob::State*)> certify_;
+};
+
 }  // namespace
 
 RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
@@ -59,7 +82,8 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   if (!(options.time_limit > 0.0) || options.waypoints < 2 || !(options.range >= 0.0) ||
       !(options.resolution > 0.0 && options.resolution < 1.0)) {
-    throw InvalidInput("RrtConnectOptions", "options", "time_limit > 0, waypoints >= 2, range >= 0, 0 < resolution < 1");
+    throw InvalidInput("RrtConnectOptions", "options",
+                       "time_limit > 0, waypoints >= 2, range >= 0, 0 < resolution < 1");
   }
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
 
@@ -89,9 +113,13 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     const Eigen::VectorXd q = toFull(state);
     return robot.withinLimits(q) && !model.inCollision(q);
   });
-  // Planning checks motions at a fixed resolution (fast); the returned path is certified by the
-  // dense check, and a path that fails it is not a success.
   si->setStateValidityCheckingResolution(options.resolution);
+  si->setMotionValidator(std::make_shared<CertifiedMotionValidator>(si, [&](const ob::State* a, const ob::State* b) {
+    Eigen::MatrixXd segment(2, robot.dof());
+    segment.row(0) = toFull(a).transpose();
+    segment.row(1) = toFull(b).transpose();
+    return checkTrajectory(model, segment).valid;
+  }));
   si->setup();
 
   RrtConnectResult result;
@@ -127,7 +155,12 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     return result;
   }
   og::PathGeometric path = setup.getSolutionPath();
-  if (options.simplify) SeededSimplifier(si, options.seed).simplifyMax(path);
+  if (options.simplify) {
+    // One bounded pass (not simplifyMax, whose repeated passes cost more than the planning).
+    SeededSimplifier simplifier(si, options.seed);
+    simplifier.reduceVertices(path);
+    simplifier.shortcutPath(path);
+  }
   auto toMatrix = [&](const og::PathGeometric& p) {
     Eigen::MatrixXd out(p.getStateCount(), m);
     for (std::size_t i = 0; i < p.getStateCount(); ++i) {

@@ -1,6 +1,7 @@
 #include "vgc/trajectory_check.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "vgc/errors.hpp"
 
@@ -27,30 +28,40 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
       return fail(static_cast<int>(row), "waypoint " + std::to_string(row) + " is outside the joint limits");
     }
   }
-  auto clearance = [&](const Eigen::VectorXd& q) {
-    ++result.queries;
-    const double c = model.minimumDistance(q, options.query_cutoff);
-    result.min_clearance = std::min(result.min_clearance, c);
-    return c;
-  };
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
     const Eigen::VectorXd start = trajectory.row(row).transpose();
-    double c = clearance(start);
-    if (c < options.min_clearance) {
+    const Eigen::VectorXd motion =
+        row + 1 < trajectory.rows() ? Eigen::VectorXd(trajectory.row(row + 1).transpose() - start)
+                                    : Eigen::VectorXd::Zero(robot.dof());
+    // How far each link can move over the whole segment; obstacles stay put, self pairs add up.
+    const Eigen::VectorXd bounds = model.linkMotionBounds(motion);
+    const double largest = bounds.maxCoeff();
+    // The fraction of the rest of the segment that is safe from configuration q: no pair can
+    // close its gap before it (pairs beyond the cutoff are at least the cutoff apart).
+    auto safeFraction = [&](const Eigen::VectorXd& q, double& closest) {
+      ++result.queries;
+      closest = options.query_cutoff;
+      double fraction = largest > 0.0 ? options.query_cutoff / (2.0 * largest) : INFINITY;
+      for (const auto& entry : model.signedDistances(q, options.query_cutoff, false)) {
+        closest = std::min(closest, entry.distance);
+        const double closing = bounds[entry.link] + (entry.other_link >= 0 ? bounds[entry.other_link] : 0.0);
+        if (closing > 0.0) fraction = std::min(fraction, entry.distance / closing);
+      }
+      result.min_clearance = std::min(result.min_clearance, closest);
+      return fraction;
+    };
+    double closest = 0.0;
+    double step = safeFraction(start, closest);
+    if (closest < options.min_clearance) {
       return fail(static_cast<int>(row), "waypoint " + std::to_string(row) + " is in collision");
     }
     if (row + 1 == trajectory.rows()) break;
-    const Eigen::VectorXd motion = trajectory.row(row + 1).transpose() - start;
-    const double reach = 2.0 * model.motionBound(motion);
     double t = 0.0;
     int queries = 0;
-    Eigen::VectorXd q = start;
-    while (reach * (1.0 - t) >= c) {
-      // Nothing can close a gap of c before the fraction c / reach of the segment.
-      t += 0.999 * c / reach;
-      q = start + t * motion;
-      c = clearance(q);
-      if (c < options.min_clearance) {
+    while (t + step < 1.0) {
+      t += 0.999 * step;
+      step = safeFraction(start + t * motion, closest);
+      if (closest < options.min_clearance) {
         return fail(static_cast<int>(row), "collision between waypoints " + std::to_string(row) + " and " +
                                                std::to_string(row + 1));
       }

@@ -1,17 +1,16 @@
 #include "vgc/trajopt.hpp"
 
 #include <IpIpoptApplication.hpp>
-
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
 
+#include "trajopt_nlp.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/inverse_kinematics.hpp"
 #include "vgc/kinematics.hpp"
-#include "trajopt_nlp.hpp"
 #include "vgc/trajectory_check.hpp"
 
 namespace vgc {
@@ -93,10 +92,12 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     if (joint < 0 || joint >= robot.dof()) throw InvalidInput("solveTrajOpt", "joints", "index out of range");
   }
   if (waypoints < 3) throw InvalidInput("solveTrajOpt", "waypoints", "need at least 3 waypoints");
-  if (!std::isfinite(tolerance) || tolerance <= 0.0) throw InvalidInput("solveTrajOpt", "tolerance", "must be positive");
+  if (!std::isfinite(tolerance) || tolerance <= 0.0)
+    throw InvalidInput("solveTrajOpt", "tolerance", "must be positive");
   if (!(options.safety_distance >= 0.0) || !(options.activation_margin > 0.0) || options.interpolation_steps < 0 ||
       options.max_iterations < 1 || options.max_refinements < 0 || !(options.time_limit > 0.0) ||
-      !(options.max_joint_step >= 0.0) || !(options.position_tolerance > 0.0) || !(options.orientation_tolerance > 0.0)) {
+      !(options.max_joint_step >= 0.0) || !(options.position_tolerance > 0.0) ||
+      !(options.orientation_tolerance > 0.0)) {
     throw InvalidInput("TrajOptOptions", "options", "out of range (see the field documentation)");
   }
   Eigen::VectorXd start_group(m);
@@ -116,6 +117,20 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   }
 
   TrajOptResult result;
+  // A start or joint goal in collision cannot be fixed by optimising the waypoints between them.
+  std::vector<std::pair<std::string, Eigen::VectorXd>> ends = {{"start", start}};
+  if (goal.kind == TrajOptGoal::Kind::Joints) {
+    ends.emplace_back("goal", start);
+    for (int j = 0; j < m; ++j) ends.back().second[joints[j]] = goal.joints[j];
+  }
+  for (const auto& [name, configuration] : ends) {
+    if (model.inCollision(configuration)) {
+      result.status = "invalid_" + name;
+      result.message = "the " + name + " configuration is in collision";
+      result.solve_time = elapsed();
+      return result;
+    }
+  }
   Eigen::MatrixXd q(waypoints, m);
   if (initial_trajectory.size() == 0) {
     Eigen::VectorXd end = start_group;
@@ -149,12 +164,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   }
 
   Problem problem{model, joints, start, goal, options, waypoints, m, costMatrix(waypoints, options.weights), {}};
-  std::vector<Eigen::VectorXd> ends = {start};
-  if (goal.kind == TrajOptGoal::Kind::Joints) {
-    ends.push_back(start);
-    for (int j = 0; j < m; ++j) ends.back()[joints[j]] = goal.joints[j];
-  }
-  for (const auto& end : ends) {
+  for (const auto& [name, end] : ends) {
     for (const auto& entry : model.signedDistances(end, options.safety_distance, false)) {
       auto [it, inserted] = problem.end_clearance.emplace(entry.pair, entry.distance);
       if (!inserted) it->second = std::min(it->second, entry.distance);
@@ -257,16 +267,16 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     const double rotation_excess = rotation.cwiseAbs().maxCoeff() - options.orientation_tolerance;
     goal_excess = std::max({0.0, position_excess, rotation_excess});
   }
-  result.constraint_violation = std::max({result.collision_violation, goal_excess, result.joint_limit_violation,
-                                          result.step_violation, 0.0});
+  result.constraint_violation =
+      std::max({result.collision_violation, goal_excess, result.joint_limit_violation, result.step_violation, 0.0});
   const TrajectoryCheck check = checkTrajectory(model, full);
   result.dense_check_passed = check.valid;
   result.success = result.constraint_violation <= tolerance && check.valid;
   if (!result.success) {
-    result.message = !check.valid ? "dense check: " + check.reason
-                                  : "constraint violation " + std::to_string(result.constraint_violation) +
-                                        " exceeds the tolerance " + std::to_string(tolerance) + " (" + result.status +
-                                        ")";
+    result.message = !check.valid
+                         ? "dense check: " + check.reason
+                         : "constraint violation " + std::to_string(result.constraint_violation) +
+                               " exceeds the tolerance " + std::to_string(tolerance) + " (" + result.status + ")";
   }
   result.solve_time = elapsed();
   return result;

@@ -2,7 +2,6 @@
 // Internal to vgc_core (and its tests): the Ipopt NLP behind solveTrajOpt.
 
 #include <IpTNLP.hpp>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -78,7 +77,8 @@ struct Problem {
 
   Eigen::VectorXd configuration(const Eigen::MatrixXd& q, const Sample& sample) const {
     Eigen::VectorXd full = start;
-    const Eigen::VectorXd group = (1.0 - sample.t) * q.row(sample.a).transpose() + sample.t * q.row(sample.b).transpose();
+    const Eigen::VectorXd group =
+        (1.0 - sample.t) * q.row(sample.a).transpose() + sample.t * q.row(sample.b).transpose();
     for (int j = 0; j < m; ++j) full[joints[j]] = group[j];
     return full;
   }
@@ -140,7 +140,8 @@ class TrajOptNlp : public Ipopt::TNLP {
       g_l[row] = -tolerance;
       g_u[row] = tolerance;
     }
-    for (int i = 0; i < rows_step_; ++i, ++row) g_l[row] = -p_.options.max_joint_step, g_u[row] = p_.options.max_joint_step;
+    for (int i = 0; i < rows_step_; ++i, ++row)
+      g_l[row] = -p_.options.max_joint_step, g_u[row] = p_.options.max_joint_step;
     return true;
   }
 

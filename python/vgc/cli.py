@@ -3,9 +3,11 @@
 import argparse
 import json
 import sys
+from pathlib import Path
 
-from .errors import VgcError
-from .scene_io import builtin_scene_names, load_scene
+from .errors import VgcError, invalid
+from .scene_io import builtin_scene_names, load_request, load_scene
+from .solvers import SOLVERS, joint_goal, solve
 
 
 def _scene_info(args) -> int:
@@ -28,6 +30,21 @@ def _scene_info(args) -> int:
     return 0
 
 
+def _solve(args) -> int:
+    scene = load_scene(args.scene, args.request)
+    request = load_request(args.request, scene.robot)
+    if request.goal is None:
+        raise invalid(args.request, "goal_constraints", "the request has no joint goal")
+    goal = joint_goal(scene, request.goal, args.request)
+    result = solve(scene, goal, args.solver, args.seed, args.waypoints, args.time_limit, initial=args.initial)
+    record = result.to_json()
+    if args.out:
+        Path(args.out).write_text(json.dumps(record, indent=2))
+    state = "success" if result.success else f"failure ({result.status}: {result.message})"
+    print(f"{args.solver} on {scene.name}: {state}, cost {result.cost:.4f}, {result.planning_time_s * 1000:.1f} ms")
+    return 0 if result.success else 1
+
+
 def _scenes(args) -> int:
     for name in builtin_scene_names():
         print(name)
@@ -43,6 +60,18 @@ def parser() -> argparse.ArgumentParser:
     info.add_argument("--request", help="a MotionPlanRequest YAML giving the start state")
     info.add_argument("--json", action="store_true", help="print JSON")
     info.set_defaults(run=_scene_info)
+    solve_command = commands.add_parser("solve", help="solve a request's joint goal with TrajOpt or RRT-Connect")
+    solve_command.add_argument("--scene", required=True, help="a vgc scene or a MoveIt PlanningScene YAML")
+    solve_command.add_argument("--request", required=True, help="a MotionPlanRequest YAML (start state, joint goal)")
+    solve_command.add_argument("--solver", choices=SOLVERS, default="trajopt")
+    solve_command.add_argument("--seed", type=int, default=0)
+    solve_command.add_argument("--waypoints", type=int, default=30)
+    solve_command.add_argument("--time-limit", type=float, default=10.0, help="seconds")
+    solve_command.add_argument(
+        "--initial", choices=("straight", "rrt_connect"), default="straight", help="TrajOpt's initial trajectory"
+    )
+    solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
+    solve_command.set_defaults(run=_solve)
     scenes = commands.add_parser("scenes", help="list the built-in scenes")
     scenes.set_defaults(run=_scenes)
     return root

@@ -47,7 +47,8 @@ TEST(TrajectoryCheck, MotionBoundHoldsForFetch) {
       const auto after = linkPoses(*robot, Eigen::VectorXd(a + t * dq));
       for (std::size_t link = 0; link < robot->links().size(); ++link) {
         for (const auto& primitive : robot->links()[link].collision) {
-          const Eigen::Vector3d moved = (after[link] * primitive.pose).translation() - (before[link] * primitive.pose).translation();
+          const Eigen::Vector3d moved =
+              (after[link] * primitive.pose).translation() - (before[link] * primitive.pose).translation();
           EXPECT_LE(moved.norm(), t * bound + 1e-12);
         }
       }

@@ -71,7 +71,8 @@ TEST(TrajOptNlp, DerivativesMatchFiniteDifferences) {
       for (int j = 0; j < m; ++j) initial(k, j) = start[joints[j]] + (k > 0 ? noise(generator) : 0.0);
     }
     separated = true;
-    for (const auto& sample : samples) separated &= model.minimumDistance(problem.configuration(initial, sample), 1.0) > 1e-3;
+    for (const auto& sample : samples)
+      separated &= model.minimumDistance(problem.configuration(initial, sample), 1.0) > 1e-3;
   }
   Ipopt::SmartPtr<detail::TrajOptNlp> nlp = new detail::TrajOptNlp(problem, samples, initial, 1e3);
   Ipopt::Index nx, ng, nnz_jac, nnz_h;
@@ -184,9 +185,9 @@ TEST(TrajOpt, ImpossibleProblemFailsWithAReason) {
   auto robot = test::slider();
   WorldObject wall{"wall", Shape::box(0.02, 1.0, 1.0), Eigen::Isometry3d::Identity()};
   const CollisionModel model(robot, {wall});
-  const TrajOptResult result = solveTrajOpt(model, {0}, Eigen::VectorXd::Constant(1, -1.0),
-                                            TrajOptGoal::jointGoal(Eigen::VectorXd::Constant(1, 1.0)),
-                                            Eigen::MatrixXd(), 1e-3, 10);
+  const TrajOptResult result =
+      solveTrajOpt(model, {0}, Eigen::VectorXd::Constant(1, -1.0),
+                   TrajOptGoal::jointGoal(Eigen::VectorXd::Constant(1, 1.0)), Eigen::MatrixXd(), 1e-3, 10);
   EXPECT_FALSE(result.success);
   EXPECT_FALSE(result.message.empty());
   EXPECT_GT(result.constraint_violation, 1e-3);

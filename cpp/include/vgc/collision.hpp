@@ -21,14 +21,14 @@ struct WorldObject {
 
 /// @brief The signed distance between a robot primitive and an obstacle or another robot primitive.
 struct SignedDistance {
-  int link = -1;                                    ///< Robot link.
-  int object = -1;                                  ///< Obstacle index, or -1 for a self pair.
-  int other_link = -1;                              ///< Other robot link of a self pair, or -1.
-  int primitive = 0;                                ///< Index of the primitive within `link`'s collision geometry.
-  int other_primitive = 0;                          ///< Index of the primitive within `other_link` (self pairs).
-  int pair = -1;  ///< Index of this primitive pair among the model's `pairCount()` pairs.
-  double distance = 0.0;                            ///< Signed distance (m): negative in penetration.
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< Witness point on `link` (base frame).
+  int link = -1;            ///< Robot link.
+  int object = -1;          ///< Obstacle index, or -1 for a self pair.
+  int other_link = -1;      ///< Other robot link of a self pair, or -1.
+  int primitive = 0;        ///< Index of the primitive within `link`'s collision geometry.
+  int other_primitive = 0;  ///< Index of the primitive within `other_link` (self pairs).
+  int pair = -1;            ///< Index of this primitive pair among the model's `pairCount()` pairs.
+  double distance = 0.0;    ///< Signed distance (m): negative in penetration.
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();        ///< Witness point on `link` (base frame).
   Eigen::Vector3d other_point = Eigen::Vector3d::Zero();  ///< Witness point on the other body.
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();      ///< Unit direction moving `link` away from the other body.
   Eigen::VectorXd gradient;  ///< d distance / d q over all joints (empty when not asked for).
@@ -57,6 +57,8 @@ class CollisionModel {
   /// @brief An upper bound (m) on how far any point of the robot moves along a straight joint-space
   /// motion of |dq| = `joint_motion` (absolute joint displacements, all joints), whatever the start.
   double motionBound(const Eigen::VectorXd& joint_motion) const;
+  /// @brief motionBound for each link's geometry separately (0 for links without geometry).
+  Eigen::VectorXd linkMotionBounds(const Eigen::VectorXd& joint_motion) const;
 
   /// @brief True when any robot primitive touches an obstacle or a non-allowed robot primitive.
   bool inCollision(const Eigen::VectorXd& q) const;

@@ -13,23 +13,23 @@ namespace vgc {
 
 /// @brief Options of planRrtConnect.
 struct RrtConnectOptions {
-  double time_limit = 1.0;     ///< Planning budget (s).
-  double range = 0.0;          ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
-  double resolution = 0.002;   ///< Motion-check step while planning, as a fraction of the space's extent.
-  bool simplify = true;        ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
-  int waypoints = 30;          ///< Resample the path to at least this many waypoints (original vertices kept).
-  std::uint32_t seed = 0;      ///< Seeds the sampler, nearest-neighbour and simplifier generators.
+  double time_limit = 1.0;    ///< Planning budget (s).
+  double range = 0.0;         ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
+  double resolution = 0.005;  ///< Motion-check step while planning, as a fraction of the space's extent.
+  bool simplify = true;       ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
+  int waypoints = 30;         ///< Resample the path to at least this many waypoints (original vertices kept).
+  std::uint32_t seed = 0;     ///< Seeds the sampler, nearest-neighbour and simplifier generators.
 };
 
 /// @brief What planRrtConnect found.
 struct RrtConnectResult {
-  bool success = false;          ///< An exact solution that passed the dense check.
-  std::string status;            ///< OMPL's planner status, or why the call stopped.
-  Eigen::MatrixXd path;          ///< The planner's path (simplified if asked), group order; row 0 = start.
-  Eigen::MatrixXd trajectory;    ///< `path` resampled to `waypoints` rows (more if the path has more vertices).
-  double cost = 0.0;             ///< trajectoryCost of `trajectory`.
-  double planning_time = 0.0;    ///< Wall-clock time of the whole call (s).
-  int goal_index = -1;           ///< Which of the goal configurations was reached.
+  bool success = false;        ///< An exact solution that passed the dense check.
+  std::string status;          ///< OMPL's planner status, or why the call stopped.
+  Eigen::MatrixXd path;        ///< The planner's path (simplified if asked), group order; row 0 = start.
+  Eigen::MatrixXd trajectory;  ///< `path` resampled to `waypoints` rows (more if the path has more vertices).
+  double cost = 0.0;           ///< trajectoryCost of `trajectory`.
+  double planning_time = 0.0;  ///< Wall-clock time of the whole call (s).
+  int goal_index = -1;         ///< Which of the goal configurations was reached.
 };
 
 /// @brief Plans from `start` (full configuration) to any of `goals` (group configurations).

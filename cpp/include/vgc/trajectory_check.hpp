@@ -11,10 +11,10 @@ namespace vgc {
 
 /// @brief Options of checkTrajectory.
 struct TrajectoryCheckOptions {
-  double min_clearance = 1e-4;      ///< Certified clearance (m) needed everywhere; closer counts as contact.
-  double query_cutoff = 0.1;        ///< Signed distances are computed up to this distance (m).
-  double limit_tolerance = 1e-6;    ///< Allowed joint-limit excess (rad or m) at waypoints.
-  int max_queries_per_segment = 20000; ///< Give up (invalid) after this many distance queries on a segment.
+  double min_clearance = 1e-4;          ///< Certified clearance (m) needed everywhere; closer counts as contact.
+  double query_cutoff = 0.1;            ///< Signed distances are computed up to this distance (m).
+  double limit_tolerance = 1e-6;        ///< Allowed joint-limit excess (rad or m) at waypoints.
+  int max_queries_per_segment = 20000;  ///< Give up (invalid) after this many distance queries on a segment.
 };
 
 /// @brief What checkTrajectory found.
@@ -28,9 +28,10 @@ struct TrajectoryCheck {
 
 /// @brief Checks a trajectory (waypoints x dof, full configurations, joint-space straight segments).
 ///
-/// Conservative advancement: from a configuration with clearance c, the next query is placed
-/// where CollisionModel::motionBound says no pair can have closed a gap of c (twice the bound,
-/// since self pairs move at both ends). The check cannot miss a thin obstacle between waypoints.
+/// Conservative advancement: from each queried configuration, the next query is placed where no
+/// pair can yet have closed its gap, by CollisionModel::linkMotionBounds (a link/obstacle pair
+/// closes by at most the link's bound, a self pair by both links' bounds). The check cannot miss
+/// a thin obstacle between waypoints.
 TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::MatrixXd& trajectory,
                                 const TrajectoryCheckOptions& options = {});
 

@@ -36,38 +36,38 @@ struct TrajOptGoal {
 
 /// @brief Options of solveTrajOpt.
 struct TrajOptOptions {
-  CostWeights weights;                 ///< Cost weights (the reported cost always uses 1, 1, 1).
-  double safety_distance = 0.01;       ///< d_safe: every pair keeps at least this signed distance (m).
-  double activation_margin = 0.05;     ///< Distances are computed up to d_safe plus this (m).
-  int interpolation_steps = 2;         ///< Collision constraints at this many points between waypoints.
-  double position_tolerance = 1e-3;    ///< Pose goal: allowed position error (m).
-  double orientation_tolerance = 1e-2; ///< Pose goal: allowed rotation error (rad, per axis of the log map).
-  double penalty = 1e4;                ///< rho: cost per squared metre a pair falls short of d_safe.
-  double penalty_growth = 10.0;        ///< Factor on rho between solves while a pair falls short by more than mu.
-  double max_joint_step = 0.3;         ///< Largest joint change between waypoints (rad or m); 0 = none.
-  int max_iterations = 300;            ///< Ipopt iterations per solve.
-  int max_refinements = 4;             ///< Re-solves with a stiffer penalty or denser samples.
-  double time_limit = 10.0;            ///< Wall-clock budget of the whole call (s).
-  int print_level = 0;                 ///< Ipopt's print level (0 = silent).
+  CostWeights weights;                  ///< Cost weights (the reported cost always uses 1, 1, 1).
+  double safety_distance = 0.01;        ///< d_safe: every pair keeps at least this signed distance (m).
+  double activation_margin = 0.05;      ///< Distances are computed up to d_safe plus this (m).
+  int interpolation_steps = 2;          ///< Collision constraints at this many points between waypoints.
+  double position_tolerance = 1e-3;     ///< Pose goal: allowed position error (m).
+  double orientation_tolerance = 1e-2;  ///< Pose goal: allowed rotation error (rad, per axis of the log map).
+  double penalty = 1e4;                 ///< rho: cost per squared metre a pair falls short of d_safe.
+  double penalty_growth = 10.0;         ///< Factor on rho between solves while a pair falls short by more than mu.
+  double max_joint_step = 0.3;          ///< Largest joint change between waypoints (rad or m); 0 = none.
+  int max_iterations = 300;             ///< Ipopt iterations per solve.
+  int max_refinements = 4;              ///< Re-solves with a stiffer penalty or denser samples.
+  double time_limit = 10.0;             ///< Wall-clock budget of the whole call (s).
+  int print_level = 0;                  ///< Ipopt's print level (0 = silent).
 };
 
 /// @brief What solveTrajOpt found. Violations are maxima over the whole trajectory.
 struct TrajOptResult {
-  bool success = false;            ///< Violations within the tolerance and the dense check passed.
-  std::string status;              ///< Ipopt's final status, or why the call stopped.
-  std::string message;             ///< Why it failed (empty on success).
-  Eigen::MatrixXd trajectory;      ///< N x joints, group order; row 0 is the start.
-  double cost = 0.0;               ///< trajectoryCost with unit weights.
-  int iterations = 0;              ///< Ipopt iterations over all solves.
-  int solves = 0;                  ///< Ipopt solves (1 + refinements).
-  double solve_time = 0.0;         ///< Wall-clock time (s).
-  double collision_violation = 0.0;    ///< max(0, d_safe - signed distance) at the sampled points (m).
-  double goal_position_error = 0.0;    ///< Pose goal: final position error (m); joint goal: max joint error.
-  double goal_orientation_error = 0.0; ///< Pose goal: final rotation error (rad).
-  double joint_limit_violation = 0.0;  ///< Largest joint-limit excess.
-  double step_violation = 0.0;         ///< Largest excess over max_joint_step.
-  double constraint_violation = 0.0;   ///< Largest of the above, goal errors measured beyond their tolerances.
-  bool dense_check_passed = false;     ///< checkTrajectory passed on the result.
+  bool success = false;                 ///< Violations within the tolerance and the dense check passed.
+  std::string status;                   ///< Ipopt's final status, or why the call stopped.
+  std::string message;                  ///< Why it failed (empty on success).
+  Eigen::MatrixXd trajectory;           ///< N x joints, group order; row 0 is the start.
+  double cost = 0.0;                    ///< trajectoryCost with unit weights.
+  int iterations = 0;                   ///< Ipopt iterations over all solves.
+  int solves = 0;                       ///< Ipopt solves (1 + refinements).
+  double solve_time = 0.0;              ///< Wall-clock time (s).
+  double collision_violation = 0.0;     ///< max(0, d_safe - signed distance) at the sampled points (m).
+  double goal_position_error = 0.0;     ///< Pose goal: final position error (m); joint goal: max joint error.
+  double goal_orientation_error = 0.0;  ///< Pose goal: final rotation error (rad).
+  double joint_limit_violation = 0.0;   ///< Largest joint-limit excess.
+  double step_violation = 0.0;          ///< Largest excess over max_joint_step.
+  double constraint_violation = 0.0;    ///< Largest of the above, goal errors measured beyond their tolerances.
+  bool dense_check_passed = false;      ///< checkTrajectory passed on the result.
 };
 
 /// @brief Optimises a trajectory for the group `joints` from `start` (full configuration) to `goal`.

@@ -1,0 +1,80 @@
+"""RRT-Connect and TrajOpt on the MotionBenchMaker Fetch problems (joint goals, arm_with_torso).
+
+For each scenario, the first --problems problems whose start and goal are collision-free for
+vgc's model: RRT-Connect; TrajOpt from the straight line; TrajOpt from the RRT-Connect path.
+Success means the dense check passed. Prints one table; --out writes every run as JSON lines.
+
+    python benchmarks/solver_benchmark.py [--problems 10] [--waypoints 25]
+"""
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import vgc
+from vgc.scene_io import load_request
+from vgc.solvers import joint_goal, solve
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "mbm" / "fetch"
+SCENARIOS = ("table_pick_fetch", "bookshelf_small_fetch", "box_fetch", "cage_fetch")
+METHODS = (("rrt_connect", "straight"), ("trajopt", "straight"), ("trajopt", "rrt_connect"))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--problems", type=int, default=10)
+    parser.add_argument("--waypoints", type=int, default=25)
+    parser.add_argument("--time-limit", type=float, default=10.0)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args()
+    tasks = json.loads((SHARED / "tasks.json").read_text())
+    runs = []
+    started = time.perf_counter()
+    for scenario in SCENARIOS:
+        chosen = 0
+        for task in (t for t in tasks if t["scenario"] == scenario):
+            if chosen == args.problems:
+                break
+            scene = vgc.load_scene(SHARED / task["scene"], SHARED / task["request"])
+            goal = joint_goal(scene, load_request(SHARED / task["request"], scene.robot).goal)
+            full = scene.start.copy()
+            full[list(scene.robot.group(scene.group))] = goal
+            if scene.collision_model.inCollision(full):
+                continue
+            chosen += 1
+            for solver, initial in METHODS:
+                result = solve(scene, goal, solver, args.seed, args.waypoints, args.time_limit, initial=initial)
+                runs.append(
+                    {
+                        "scenario": scenario,
+                        "index": task["index"],
+                        "method": f"{solver}/{initial}",
+                        "success": result.success,
+                        "time_s": result.planning_time_s,
+                        "cost": result.cost,
+                        "status": result.status,
+                    }
+                )
+    wall = time.perf_counter() - started
+    if args.out:
+        args.out.write_text("".join(json.dumps(r) + "\n" for r in runs))
+    print(f"machine: {platform.machine()} {platform.system()} {platform.release()}; {wall:.0f} s in all")
+    print("| scenario | method | success | median time (s) | median cost (successes) |")
+    print("|---|---|---|---|---|")
+    for scenario in SCENARIOS:
+        for solver, initial in METHODS:
+            rows = [r for r in runs if r["scenario"] == scenario and r["method"] == f"{solver}/{initial}"]
+            ok = [r for r in rows if r["success"]]
+            cost = f"{np.median([r['cost'] for r in ok]):.2f}" if ok else "-"
+            print(
+                f"| {scenario} | {solver} from {initial} | {len(ok)}/{len(rows)} | "
+                f"{np.median([r['time_s'] for r in rows]):.3f} | {cost} |"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,164 @@
+"""The two trajectory solvers behind one call: TrajOpt (Ipopt) and RRT-Connect (OMPL).
+
+Every planner in vgc reports a `PlanResult`, whose JSON form is the contract in docs/results.md.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .errors import invalid
+from .scene import Scene
+
+SOLVERS = ("trajopt", "rrt_connect")
+
+
+@dataclass
+class PlanResult:
+    """A planner's answer: the trajectory (waypoints x group joints, row 0 = start) and its metrics."""
+
+    success: bool
+    method: str
+    scene: Scene
+    trajectory: np.ndarray
+    cost: float
+    planning_time_s: float
+    seed: int
+    status: str
+    message: str = ""
+    details: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        scene = self.scene
+        group = set(scene.joint_names)
+        fixed = {j.name: float(v) for j, v in zip(scene.robot.joints, scene.start, strict=True) if j.name not in group}
+        return {
+            "success": bool(self.success),
+            "method": self.method,
+            "seed": int(self.seed),
+            "scene": scene.name,
+            "scene_source": scene.source,
+            "cost": float(self.cost),
+            "planning_time_s": float(self.planning_time_s),
+            "status": self.status,
+            "message": self.message,
+            "joint_names": scene.joint_names,
+            "trajectory": np.asarray(self.trajectory, dtype=float).tolist(),
+            "fixed_joints": fixed,
+            "obstacles": [o.to_dict() for o in scene.objects],
+            **self.details,
+        }
+
+
+def joint_goal(scene: Scene, goal: dict[str, float], source: str = "goal") -> np.ndarray:
+    """A goal given as {joint: value}, in the scene's group order; every group joint is required."""
+    missing = [name for name in scene.joint_names if name not in goal]
+    if missing:
+        raise invalid(source, "goal", f"no value for group joint(s) {', '.join(missing)}")
+    values = np.array([goal[name] for name in scene.joint_names], dtype=float)
+    if not np.all(np.isfinite(values)):
+        raise invalid(source, "goal", "values must be finite")
+    return values
+
+
+def solve(
+    scene: Scene,
+    goal: np.ndarray,
+    solver: str = "trajopt",
+    seed: int = 0,
+    waypoints: int = 30,
+    time_limit: float = 10.0,
+    tolerance: float = 1e-3,
+    initial: str = "straight",
+) -> PlanResult:
+    """Plans from the scene's start to a joint goal (group order).
+
+    `initial` (TrajOpt only): "straight" for the joint-space line, or "rrt_connect" to start
+    from an RRT-Connect path resampled to `waypoints` (seeded with `seed`).
+    """
+    if solver not in SOLVERS:
+        raise invalid("solve", "solver", f"unknown solver '{solver}' (one of {', '.join(SOLVERS)})")
+    if initial not in ("straight", "rrt_connect"):
+        raise invalid("solve", "initial", f"unknown initial trajectory '{initial}'")
+    if not isinstance(waypoints, int) or waypoints < 3:
+        raise invalid("solve", "waypoints", "must be an integer of at least 3")
+    if not np.isfinite(time_limit) or time_limit <= 0:
+        raise invalid("solve", "time_limit", "must be a positive number of seconds")
+    if not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise invalid("solve", "seed", "must be an integer in [0, 2**32)")
+    goal = np.asarray(goal, dtype=float)
+    if goal.shape != (len(scene.joint_names),):
+        raise invalid("solve", "goal", f"expected {len(scene.joint_names)} values, got shape {goal.shape}")
+    joints = list(scene.robot.group(scene.group))
+    model = scene.collision_model
+    started = time.perf_counter()
+    if solver == "rrt_connect" or initial == "rrt_connect":
+        options = _core.RrtConnectOptions()
+        options.seed, options.time_limit, options.waypoints = seed, time_limit, waypoints
+        rrt = _core.planRrtConnect(model, joints, scene.start, [goal], options)
+        if solver == "rrt_connect":
+            message = "" if rrt.success else f"RRT-Connect: {rrt.status}"
+            return PlanResult(
+                rrt.success,
+                solver,
+                scene,
+                rrt.trajectory,
+                rrt.cost,
+                time.perf_counter() - started,
+                seed,
+                rrt.status,
+                message,
+                {"waypoints": int(len(rrt.trajectory))},
+            )
+        if not rrt.success:
+            return PlanResult(
+                False,
+                solver,
+                scene,
+                np.zeros((0, len(joints))),
+                0.0,
+                time.perf_counter() - started,
+                seed,
+                rrt.status,
+                f"no RRT-Connect seed: {rrt.status}",
+            )
+        # Resample the seed to exactly `waypoints` rows by arc length (TrajOpt then repairs any corner cut).
+        initial_trajectory = resample(rrt.trajectory, waypoints)
+    else:
+        initial_trajectory = np.zeros((0, 0))
+    options = _core.TrajOptOptions()
+    options.time_limit = max(time_limit - (time.perf_counter() - started), 1e-3)
+    result = _core.solveTrajOpt(
+        model, joints, scene.start, _core.TrajOptGoal.jointGoal(goal), initial_trajectory, tolerance, waypoints, options
+    )
+    details = {
+        "waypoints": waypoints,
+        "iterations": result.iterations,
+        "solves": result.solves,
+        "constraint_violation": result.constraint_violation,
+        "initial": initial,
+    }
+    return PlanResult(
+        result.success,
+        solver,
+        scene,
+        result.trajectory,
+        result.cost,
+        time.perf_counter() - started,
+        seed,
+        result.status,
+        result.message,
+        details,
+    )
+
+
+def resample(trajectory: np.ndarray, count: int) -> np.ndarray:
+    """`count` waypoints spread evenly by joint-space arc length along a polyline (ends kept)."""
+    steps = np.linalg.norm(np.diff(trajectory, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(steps)])
+    if arc[-1] <= 0:
+        return np.repeat(trajectory[:1], count, axis=0)
+    targets = np.linspace(0.0, arc[-1], count)
+    return np.column_stack([np.interp(targets, arc, trajectory[:, j]) for j in range(trajectory.shape[1])])

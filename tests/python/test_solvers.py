@@ -1,0 +1,117 @@
+"""vgc solve: both solvers on MotionBenchMaker problems, the result contract, seeds and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+import vgc
+from vgc import _core
+from vgc.cli import main
+from vgc.scene_io import load_request
+from vgc.solvers import joint_goal, resample, solve
+
+
+def problem(shared, scenario="table_pick_fetch", index="0002"):
+    folder = shared / "mbm" / "fetch" / scenario
+    scene = vgc.load_scene(folder / f"scene{index}.yaml", folder / f"request{index}.yaml")
+    goal = joint_goal(scene, load_request(folder / f"request{index}.yaml", scene.robot).goal)
+    return scene, goal, folder
+
+
+def full_trajectory(scene, trajectory):
+    full = np.tile(scene.start, (len(trajectory), 1))
+    full[:, list(scene.robot.group(scene.group))] = trajectory
+    return full
+
+
+@pytest.mark.parametrize("solver", ["rrt_connect", "trajopt"])
+def test_solvers_reach_the_goal_with_a_valid_trajectory(shared, solver):
+    scene, goal, _ = problem(shared)
+    result = solve(scene, goal, solver, seed=3, waypoints=25)
+    assert result.success, result.message
+    np.testing.assert_allclose(result.trajectory[0], scene.start[list(scene.robot.group(scene.group))])
+    np.testing.assert_allclose(result.trajectory[-1], goal, atol=1e-9)
+    # Independent of the solver's own claim: the dense check and the cost recomputed here.
+    assert _core.checkTrajectory(scene.collision_model, full_trajectory(scene, result.trajectory)).valid
+    differences = [np.diff(result.trajectory, k, axis=0) for k in (1, 2, 3)]
+    assert result.cost == pytest.approx(sum(float(np.sum(d**2)) for d in differences))
+
+
+def test_same_seed_same_result(shared):
+    scene, goal, _ = problem(shared)
+    a = solve(scene, goal, "rrt_connect", seed=11, waypoints=20)
+    b = solve(scene, goal, "rrt_connect", seed=11, waypoints=20)
+    np.testing.assert_array_equal(a.trajectory, b.trajectory)
+
+
+def test_goal_in_collision_fails_fast_with_a_reason(shared):
+    scene, goal, _ = problem(shared, index="0001")  # this grasp touches a shelf for the primitive model
+    for solver in ("trajopt", "rrt_connect"):
+        result = solve(scene, goal, solver)
+        assert not result.success
+        assert result.status == "invalid_goal"
+        assert result.planning_time_s < 1.0
+
+
+def test_cli_writes_the_result_contract(shared, tmp_path, capsys):
+    _, _, folder = problem(shared)
+    out = tmp_path / "result.json"
+    code = main(
+        [
+            "solve",
+            "--scene",
+            str(folder / "scene0002.yaml"),
+            "--request",
+            str(folder / "request0002.yaml"),
+            "--solver",
+            "rrt_connect",
+            "--seed",
+            "5",
+            "--waypoints",
+            "20",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    record = json.loads(out.read_text())
+    for key in (
+        "success",
+        "cost",
+        "planning_time_s",
+        "method",
+        "seed",
+        "scene",
+        "joint_names",
+        "trajectory",
+        "fixed_joints",
+        "obstacles",
+        "status",
+        "message",
+    ):
+        assert key in record, key
+    assert record["seed"] == 5 and record["method"] == "rrt_connect"
+    assert len(record["trajectory"][0]) == len(record["joint_names"]) == 8
+    assert set(record["fixed_joints"]) == set()  # arm_with_torso moves every joint of the model
+    obstacle = record["obstacles"][0]
+    assert set(obstacle) == {"id", "type", "dimensions", "pose"}
+
+
+def test_bad_solver_arguments(shared):
+    scene, goal, _ = problem(shared)
+    with pytest.raises(vgc.InvalidInputError, match="solver"):
+        solve(scene, goal, "chomp")
+    with pytest.raises(vgc.InvalidInputError, match="goal"):
+        solve(scene, goal[:3])
+    with pytest.raises(vgc.InvalidInputError, match="waypoints"):
+        solve(scene, goal, waypoints=2)
+    with pytest.raises(vgc.InvalidInputError, match="goal"):
+        joint_goal(scene, {"torso_lift_joint": 0.1})
+
+
+def test_resample_keeps_the_ends_and_spacing():
+    polyline = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    out = resample(polyline, 5)
+    np.testing.assert_allclose(out[0], polyline[0])
+    np.testing.assert_allclose(out[-1], polyline[-1])
+    np.testing.assert_allclose(np.linalg.norm(np.diff(out, axis=0), axis=1), 0.5)
