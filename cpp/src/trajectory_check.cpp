@@ -30,9 +30,9 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
   }
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
     const Eigen::VectorXd start = trajectory.row(row).transpose();
-    const Eigen::VectorXd motion =
-        row + 1 < trajectory.rows() ? Eigen::VectorXd(trajectory.row(row + 1).transpose() - start)
-                                    : Eigen::VectorXd::Zero(robot.dof());
+    const Eigen::VectorXd motion = row + 1 < trajectory.rows()
+                                       ? Eigen::VectorXd(trajectory.row(row + 1).transpose() - start)
+                                       : Eigen::VectorXd::Zero(robot.dof());
     // How far each link can move over the whole segment; obstacles stay put, self pairs add up.
     const Eigen::VectorXd bounds = model.linkMotionBounds(motion);
     const double largest = bounds.maxCoeff();
@@ -62,12 +62,12 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
       t += 0.999 * step;
       step = safeFraction(start + t * motion, closest);
       if (closest < options.min_clearance) {
-        return fail(static_cast<int>(row), "collision between waypoints " + std::to_string(row) + " and " +
-                                               std::to_string(row + 1));
+        return fail(static_cast<int>(row),
+                    "collision between waypoints " + std::to_string(row) + " and " + std::to_string(row + 1));
       }
       if (++queries > options.max_queries_per_segment) {
-        return fail(static_cast<int>(row), "clearance too small to certify between waypoints " +
-                                               std::to_string(row) + " and " + std::to_string(row + 1));
+        return fail(static_cast<int>(row), "clearance too small to certify between waypoints " + std::to_string(row) +
+                                               " and " + std::to_string(row + 1));
       }
     }
   }
