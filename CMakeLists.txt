@@ -16,6 +16,10 @@ option(VGC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 if(VGC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned malloc under ASan, but the prebuilt KDL and OMPL do not:
+  # shared template instantiations then free memory the other side allocated. ASan's malloc is
+  # 16-byte aligned on x86-64, so keep Eigen's allocation the same as the libraries'.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
