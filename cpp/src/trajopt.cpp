@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <mutex>
 
 #include "trajopt_nlp.hpp"
 #include "vgc/errors.hpp"
@@ -16,6 +17,11 @@
 namespace vgc {
 
 namespace {
+
+/// Debian's Ipopt solves its linear systems with sequential MUMPS, whose global state makes
+/// concurrent solves crash (seen: "Attempt to DEALLOCATE unallocated 'load_flops'"), so TrajOpt
+/// solves run one at a time in a process; run processes for parallel TrajOpt.
+std::mutex ipopt_mutex;
 
 using detail::costMatrix;
 using detail::Problem;
@@ -187,6 +193,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     return shortfall;
   };
 
+  // Held until the end: declared before `app`, so released after MUMPS is torn down with it.
+  const std::lock_guard<std::mutex> ipopt_lock(ipopt_mutex);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetIntegerValue("print_level", options.print_level);
