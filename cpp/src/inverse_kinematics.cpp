@@ -34,10 +34,7 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   robot.checkConfiguration(seed_configuration, "seed_configuration");
   if (link < 0 || link >= static_cast<int>(robot.links().size()))
     throw InvalidInput("solveIk", "link", "index out of range");
-  if (joints.empty()) throw InvalidInput("solveIk", "joints", "no joints to move");
-  for (int joint : joints) {
-    if (joint < 0 || joint >= robot.dof()) throw InvalidInput("solveIk", "joints", "index out of range");
-  }
+  robot.checkJoints(joints, "solveIk");
   if (!target.matrix().allFinite()) throw InvalidInput("solveIk", "target", "pose is not finite");
   if (options.max_solutions < 1 || options.max_attempts < 1 || options.max_iterations < 1) {
     throw InvalidInput("IkOptions", "max_solutions/max_attempts/max_iterations", "must be at least 1");

@@ -387,6 +387,16 @@ void RobotModel::checkConfiguration(const Eigen::VectorXd& q, const std::string&
   }
 }
 
+void RobotModel::checkJoints(const std::vector<int>& joints, const std::string& source) const {
+  if (joints.empty()) throw InvalidInput(source, "joints", "no joints to move");
+  std::set<int> seen;
+  for (int joint : joints) {
+    if (joint < 0 || joint >= dof())
+      throw InvalidInput(source, "joints", "index " + std::to_string(joint) + " out of range");
+    if (!seen.insert(joint).second) throw InvalidInput(source, "joints", "joint " + std::to_string(joint) + " twice");
+  }
+}
+
 bool RobotModel::isCollisionAllowed(int link_a, int link_b) const {
   return link_a == link_b || allowed_.count({std::min(link_a, link_b), std::max(link_a, link_b)}) > 0;
 }

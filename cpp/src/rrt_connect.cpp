@@ -69,11 +69,8 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
   const RobotModel& robot = model.robot();
   robot.checkConfiguration(start, "start");
+  robot.checkJoints(joints, "planRrtConnect");
   const int m = static_cast<int>(joints.size());
-  if (m == 0) throw InvalidInput("planRrtConnect", "joints", "no joints to plan for");
-  for (int joint : joints) {
-    if (joint < 0 || joint >= robot.dof()) throw InvalidInput("planRrtConnect", "joints", "index out of range");
-  }
   if (goals.empty()) throw InvalidInput("planRrtConnect", "goals", "no goal configuration");
   for (const auto& goal : goals) {
     if (goal.size() != m || !goal.allFinite()) {

@@ -92,11 +92,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
   const RobotModel& robot = model.robot();
   robot.checkConfiguration(start, "start");
+  robot.checkJoints(joints, "solveTrajOpt");
   const int m = static_cast<int>(joints.size());
-  if (m == 0) throw InvalidInput("solveTrajOpt", "joints", "no joints to plan for");
-  for (int joint : joints) {
-    if (joint < 0 || joint >= robot.dof()) throw InvalidInput("solveTrajOpt", "joints", "index out of range");
-  }
   if (waypoints < 3) throw InvalidInput("solveTrajOpt", "waypoints", "need at least 3 waypoints");
   if (!std::isfinite(tolerance) || tolerance <= 0.0)
     throw InvalidInput("solveTrajOpt", "tolerance", "must be positive");

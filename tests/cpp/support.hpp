@@ -25,6 +25,13 @@ inline std::shared_ptr<const RobotModel> slider() {
   return robot;
 }
 
+/// The entries of a full configuration for the given joints.
+inline Eigen::VectorXd groupOf(const Eigen::VectorXd& full, const std::vector<int>& joints) {
+  Eigen::VectorXd group(joints.size());
+  for (std::size_t j = 0; j < joints.size(); ++j) group[j] = full[joints[j]];
+  return group;
+}
+
 /// Uniform within the limits; continuous joints within [-pi, pi].
 inline Eigen::VectorXd randomConfiguration(const RobotModel& robot, std::mt19937_64& generator) {
   Eigen::VectorXd q(robot.dof());

@@ -15,12 +15,6 @@ std::vector<WorldObject> shelfScene() {
   return {shelf};
 }
 
-Eigen::VectorXd groupOf(const Eigen::VectorXd& full, const std::vector<int>& joints) {
-  Eigen::VectorXd group(joints.size());
-  for (std::size_t j = 0; j < joints.size(); ++j) group[j] = full[joints[j]];
-  return group;
-}
-
 }  // namespace
 
 TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
@@ -28,13 +22,13 @@ TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
   const CollisionModel model(robot, shelfScene());
   const auto& joints = robot->group("arm_with_torso");
   const Eigen::VectorXd start = robot->namedConfiguration("tuck");
-  Eigen::VectorXd goal = groupOf(robot->namedConfiguration("ready"), joints);
+  Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
   RrtConnectOptions options;
   options.seed = 42;
   options.time_limit = 5.0;
   const RrtConnectResult a = planRrtConnect(model, joints, start, {goal}, options);
   ASSERT_TRUE(a.success) << a.status;
-  EXPECT_LT((a.trajectory.row(0).transpose() - groupOf(start, joints)).norm(), 1e-12);
+  EXPECT_LT((a.trajectory.row(0).transpose() - test::groupOf(start, joints)).norm(), 1e-12);
   EXPECT_LT((a.trajectory.bottomRows(1).transpose() - goal).norm(), 1e-12);
   EXPECT_GE(a.trajectory.rows(), options.waypoints);
   Eigen::MatrixXd full = start.transpose().replicate(a.trajectory.rows(), 1);
@@ -51,7 +45,7 @@ TEST(RrtConnect, InvalidGoalsAndStartsAreReported) {
   const CollisionModel blocked(robot, {block});
   const auto& joints = robot->group("arm");
   const Eigen::VectorXd start = robot->namedConfiguration("tuck");
-  const RrtConnectResult result = planRrtConnect(blocked, joints, start, {groupOf(start, joints)});
+  const RrtConnectResult result = planRrtConnect(blocked, joints, start, {test::groupOf(start, joints)});
   EXPECT_FALSE(result.success);
   EXPECT_EQ(result.status, "invalid_start");
   EXPECT_THROW(planRrtConnect(blocked, joints, start, {}), InvalidInput);

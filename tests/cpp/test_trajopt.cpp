@@ -28,12 +28,6 @@ std::vector<WorldObject> boxScene() {
   return {table, block};
 }
 
-Eigen::VectorXd groupOf(const Eigen::VectorXd& full, const std::vector<int>& joints) {
-  Eigen::VectorXd group(joints.size());
-  for (std::size_t j = 0; j < joints.size(); ++j) group[j] = full[joints[j]];
-  return group;
-}
-
 }  // namespace
 
 TEST(TrajectoryCost, SumsSquaredDifferences) {
@@ -114,11 +108,11 @@ TEST(TrajOptNlp, HessianIsTheCostsExactlyAwayFromObstacles) {
   const auto& joints = robot->group("arm");
   const int n = 7, m = static_cast<int>(joints.size());
   const Eigen::VectorXd start = robot->namedConfiguration("ready");
-  const TrajOptGoal goal = TrajOptGoal::jointGoal(groupOf(start, joints));
+  const TrajOptGoal goal = TrajOptGoal::jointGoal(test::groupOf(start, joints));
   TrajOptOptions options;
   detail::Problem problem{model, joints, start, goal, options, n, m, detail::costMatrix(n, options.weights), {}};
   const std::vector<detail::Sample> samples;  // no collision terms: the Hessian is the cost's
-  Eigen::MatrixXd initial = groupOf(start, joints).transpose().replicate(n, 1);
+  Eigen::MatrixXd initial = test::groupOf(start, joints).transpose().replicate(n, 1);
   Ipopt::SmartPtr<detail::TrajOptNlp> nlp = new detail::TrajOptNlp(problem, samples, initial, 1.0);
   Ipopt::Index nx, ng, nnz_jac, nnz_h;
   Ipopt::TNLP::IndexStyleEnum style;
@@ -150,7 +144,7 @@ TEST(TrajOpt, FreeSpaceJointGoalGivesTheStraightLine) {
   const CollisionModel model(robot, {});
   const auto& joints = robot->group("arm_with_torso");
   const Eigen::VectorXd start = robot->namedConfiguration("ready");
-  Eigen::VectorXd goal = groupOf(start, joints);
+  Eigen::VectorXd goal = test::groupOf(start, joints);
   goal[1] += 0.4;  // pan
   goal[3] += 0.3;  // upper arm roll
   const int n = 12;
@@ -158,7 +152,7 @@ TEST(TrajOpt, FreeSpaceJointGoalGivesTheStraightLine) {
       solveTrajOpt(model, joints, start, TrajOptGoal::jointGoal(goal), Eigen::MatrixXd(), 1e-4, n);
   ASSERT_TRUE(result.success) << result.message;
   // Uniform steps along the line minimise the sum of squared steps and have no acceleration or jerk.
-  const double straight = (goal - groupOf(start, joints)).squaredNorm() / (n - 1);
+  const double straight = (goal - test::groupOf(start, joints)).squaredNorm() / (n - 1);
   EXPECT_NEAR(result.cost, straight, 1e-6);
   EXPECT_LT((result.trajectory.bottomRows(1).transpose() - goal).norm(), 1e-9);
 }

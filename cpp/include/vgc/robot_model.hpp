@@ -85,6 +85,9 @@ class RobotModel {
   /// @brief Throws InvalidInput naming `source` unless q has dof() finite entries.
   void checkConfiguration(const Eigen::VectorXd& q, const std::string& source = "q") const;
 
+  /// @brief Throws InvalidInput naming `source` unless `joints` is a non-empty list of distinct joint indices.
+  void checkJoints(const std::vector<int>& joints, const std::string& source) const;
+
   /// @brief True when collisions between the two links are ignored (adjacent or SRDF-disabled).
   bool isCollisionAllowed(int link_a, int link_b) const;
   /// @brief Every allowed pair (lower index first).
