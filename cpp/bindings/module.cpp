@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "checked.hpp"
 #include "vgc/collision.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/geometry.hpp"
@@ -15,6 +16,7 @@
 
 namespace py = pybind11;
 using namespace vgc;
+using bindings::Class;
 
 namespace {
 
@@ -28,8 +30,12 @@ Eigen::Isometry3d fromMatrix(const Eigen::Matrix4d& matrix) {
 
 }  // namespace
 
-PYBIND11_MODULE(_core, m) {
+PYBIND11_MODULE(_core, core) {
+  // Bad arguments raise vgc.InvalidInputError naming the argument (checked.hpp).
+  bindings::Module m(core);
   m.doc() = "vgc C++ core: robot model, kinematics, collision";
+  m.attr("kMaxExtent") = kMaxExtent;
+  m.attr("kMaxLinks") = RobotModel::kMaxLinks;
 
   // vgc.errors.InvalidInputError carries source and field; raise it for vgc::InvalidInput.
   py::register_exception_translator([](std::exception_ptr pointer) {
@@ -47,7 +53,7 @@ PYBIND11_MODULE(_core, m) {
       .value("Cylinder", ShapeType::Cylinder)
       .value("Capsule", ShapeType::Capsule);
 
-  py::class_<Shape>(m, "Shape")
+  Class<Shape>(m, "Shape")
       .def_readonly("type", &Shape::type)
       .def_readonly("box_size", &Shape::box_size)
       .def_readonly("radius", &Shape::radius)
@@ -59,7 +65,7 @@ PYBIND11_MODULE(_core, m) {
       .def("boundingRadius", &Shape::boundingRadius)
       .def("validate", &Shape::validate, py::arg("source"), py::arg("field"));
 
-  py::class_<Primitive>(m, "Primitive")
+  Class<Primitive>(m, "Primitive")
       .def(py::init([](const Shape& shape, const Eigen::Matrix4d& pose) { return Primitive{shape, fromMatrix(pose)}; }),
            py::arg("shape"), py::arg("pose"))
       .def_readonly("shape", &Primitive::shape)
@@ -70,7 +76,7 @@ PYBIND11_MODULE(_core, m) {
       .value("Continuous", JointType::Continuous)
       .value("Prismatic", JointType::Prismatic);
 
-  py::class_<Joint>(m, "Joint")
+  Class<Joint>(m, "Joint")
       .def_readonly("name", &Joint::name)
       .def_readonly("type", &Joint::type)
       .def_readonly("lower", &Joint::lower)
@@ -78,14 +84,14 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("max_velocity", &Joint::max_velocity)
       .def_readonly("child_link", &Joint::child_link);
 
-  py::class_<Link>(m, "Link")
+  Class<Link>(m, "Link")
       .def_readonly("name", &Link::name)
       .def_readonly("parent", &Link::parent)
       .def_readonly("joint", &Link::joint)
       .def_readonly("parent_joint", &Link::parent_joint)
       .def_readonly("collision", &Link::collision);
 
-  py::class_<RobotModel, std::shared_ptr<RobotModel>>(m, "RobotModel")
+  Class<RobotModel, std::shared_ptr<RobotModel>>(m, "RobotModel")
       .def_static("fromUrdf", &RobotModel::fromUrdf, py::arg("urdf"), py::arg("srdf") = "", py::arg("source") = "urdf")
       .def_static("fromFiles", &RobotModel::fromFiles, py::arg("urdf_path"), py::arg("srdf_path") = "")
       .def_property_readonly("name", &RobotModel::name)
@@ -123,7 +129,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("jacobian", &jacobian, py::arg("robot"), py::arg("q"), py::arg("link"),
         py::arg("point_in_link") = Eigen::Vector3d::Zero());
 
-  py::class_<IkOptions>(m, "IkOptions")
+  Class<IkOptions>(m, "IkOptions")
       .def(py::init<>())
       .def_readwrite("max_solutions", &IkOptions::max_solutions)
       .def_readwrite("max_attempts", &IkOptions::max_attempts)
@@ -134,7 +140,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("time_limit", &IkOptions::time_limit)
       .def_readwrite("seed", &IkOptions::seed);
 
-  py::class_<IkResult>(m, "IkResult")
+  Class<IkResult>(m, "IkResult")
       .def_readonly("solutions", &IkResult::solutions)
       .def_readonly("attempts", &IkResult::attempts)
       .def_readonly("iterations", &IkResult::iterations)
@@ -151,7 +157,7 @@ PYBIND11_MODULE(_core, m) {
       py::arg("robot"), py::arg("joints"), py::arg("link"), py::arg("target"), py::arg("seed_configuration"),
       py::arg("options") = IkOptions());
 
-  py::class_<WorldObject>(m, "WorldObject")
+  Class<WorldObject>(m, "WorldObject")
       .def(py::init([](const std::string& id, const Shape& shape, const Eigen::Matrix4d& pose) {
              return WorldObject{id, shape, fromMatrix(pose)};
            }),
@@ -160,7 +166,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("shape", &WorldObject::shape)
       .def_property_readonly("pose", [](const WorldObject& o) { return toMatrix(o.pose); });
 
-  py::class_<SignedDistance>(m, "SignedDistance")
+  Class<SignedDistance>(m, "SignedDistance")
       .def_readonly("link", &SignedDistance::link)
       .def_readonly("object", &SignedDistance::object)
       .def_readonly("other_link", &SignedDistance::other_link)
@@ -173,7 +179,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("normal", &SignedDistance::normal)
       .def_readonly("gradient", &SignedDistance::gradient);
 
-  py::class_<CollisionModel, std::shared_ptr<CollisionModel>>(m, "CollisionModel")
+  Class<CollisionModel, std::shared_ptr<CollisionModel>>(m, "CollisionModel")
       .def(py::init<std::shared_ptr<const RobotModel>, std::vector<WorldObject>>(), py::arg("robot"),
            py::arg("objects"))
       .def_property_readonly("robot", &CollisionModel::robotPtr)
@@ -200,14 +206,14 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("a"), py::arg("b"));
 
-  py::class_<TrajectoryCheckOptions>(m, "TrajectoryCheckOptions")
+  Class<TrajectoryCheckOptions>(m, "TrajectoryCheckOptions")
       .def(py::init<>())
       .def_readwrite("min_clearance", &TrajectoryCheckOptions::min_clearance)
       .def_readwrite("query_cutoff", &TrajectoryCheckOptions::query_cutoff)
       .def_readwrite("limit_tolerance", &TrajectoryCheckOptions::limit_tolerance)
       .def_readwrite("max_queries_per_segment", &TrajectoryCheckOptions::max_queries_per_segment);
 
-  py::class_<TrajectoryCheck>(m, "TrajectoryCheck")
+  Class<TrajectoryCheck>(m, "TrajectoryCheck")
       .def_readonly("valid", &TrajectoryCheck::valid)
       .def_readonly("reason", &TrajectoryCheck::reason)
       .def_readonly("segment", &TrajectoryCheck::segment)
@@ -217,7 +223,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("checkTrajectory", &checkTrajectory, py::arg("model"), py::arg("trajectory"),
         py::arg("options") = TrajectoryCheckOptions(), py::call_guard<py::gil_scoped_release>());
 
-  py::class_<CostWeights>(m, "CostWeights")
+  Class<CostWeights>(m, "CostWeights")
       .def(py::init<>())
       .def_readwrite("velocity", &CostWeights::velocity)
       .def_readwrite("acceleration", &CostWeights::acceleration)
@@ -225,7 +231,7 @@ PYBIND11_MODULE(_core, m) {
 
   m.def("trajectoryCost", &trajectoryCost, py::arg("trajectory"), py::arg("weights") = CostWeights());
 
-  py::class_<TrajOptGoal>(m, "TrajOptGoal")
+  Class<TrajOptGoal>(m, "TrajOptGoal")
       .def_static("jointGoal", &TrajOptGoal::jointGoal, py::arg("joints"))
       .def_static(
           "poseGoal",
@@ -236,23 +242,28 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("pose", [](const TrajOptGoal& g) { return toMatrix(g.pose); })
       .def_property_readonly("is_pose", [](const TrajOptGoal& g) { return g.kind == TrajOptGoal::Kind::Pose; });
 
-  py::class_<TrajOptOptions>(m, "TrajOptOptions")
+  Class<TrajOptOptions>(m, "TrajOptOptions")
       .def(py::init<>())
       .def_readwrite("weights", &TrajOptOptions::weights)
       .def_readwrite("safety_distance", &TrajOptOptions::safety_distance)
+      .def_readwrite("object_safety_distance", &TrajOptOptions::object_safety_distance)
       .def_readwrite("activation_margin", &TrajOptOptions::activation_margin)
       .def_readwrite("interpolation_steps", &TrajOptOptions::interpolation_steps)
       .def_readwrite("position_tolerance", &TrajOptOptions::position_tolerance)
       .def_readwrite("orientation_tolerance", &TrajOptOptions::orientation_tolerance)
       .def_readwrite("penalty", &TrajOptOptions::penalty)
       .def_readwrite("penalty_growth", &TrajOptOptions::penalty_growth)
+      .def_readwrite("max_penalty_increases", &TrajOptOptions::max_penalty_increases)
+      .def_readwrite("trust_region", &TrajOptOptions::trust_region)
+      .def_readwrite("min_improvement", &TrajOptOptions::min_improvement)
+      .def_readwrite("stop_at_tolerance", &TrajOptOptions::stop_at_tolerance)
       .def_readwrite("max_joint_step", &TrajOptOptions::max_joint_step)
       .def_readwrite("max_iterations", &TrajOptOptions::max_iterations)
       .def_readwrite("max_refinements", &TrajOptOptions::max_refinements)
       .def_readwrite("time_limit", &TrajOptOptions::time_limit)
       .def_readwrite("print_level", &TrajOptOptions::print_level);
 
-  py::class_<TrajOptResult>(m, "TrajOptResult")
+  Class<TrajOptResult>(m, "TrajOptResult")
       .def_readonly("success", &TrajOptResult::success)
       .def_readonly("status", &TrajOptResult::status)
       .def_readonly("message", &TrajOptResult::message)
@@ -273,7 +284,7 @@ PYBIND11_MODULE(_core, m) {
         py::arg("initial_trajectory"), py::arg("tolerance"), py::arg("waypoints"),
         py::arg("options") = TrajOptOptions(), py::call_guard<py::gil_scoped_release>());
 
-  py::class_<RrtConnectOptions>(m, "RrtConnectOptions")
+  Class<RrtConnectOptions>(m, "RrtConnectOptions")
       .def(py::init<>())
       .def_readwrite("time_limit", &RrtConnectOptions::time_limit)
       .def_readwrite("range", &RrtConnectOptions::range)
@@ -282,7 +293,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("waypoints", &RrtConnectOptions::waypoints)
       .def_readwrite("seed", &RrtConnectOptions::seed);
 
-  py::class_<RrtConnectResult>(m, "RrtConnectResult")
+  Class<RrtConnectResult>(m, "RrtConnectResult")
       .def_readonly("success", &RrtConnectResult::success)
       .def_readonly("status", &RrtConnectResult::status)
       .def_readonly("path", &RrtConnectResult::path)

@@ -123,6 +123,8 @@ double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Ve
                                Eigen::Vector3d* point_b) {
   a.shape.validate("primitiveSignedDistance", "a");
   b.shape.validate("primitiveSignedDistance", "b");
+  validatePose(a.pose, "primitiveSignedDistance", "a");
+  validatePose(b.pose, "primitiveSignedDistance", "b");
   Eigen::Vector3d pa, pb;
   const double distance =
       signedDistance(*makeGeometry(a.shape), toFcl(a.pose), *makeGeometry(b.shape), toFcl(b.pose), pa, pb);
@@ -186,7 +188,7 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
     if (!ids.emplace(object.id, static_cast<int>(i)).second)
       throw InvalidInput("CollisionModel", field, "duplicate id");
     object.shape.validate("CollisionModel", field);
-    if (!object.pose.matrix().allFinite()) throw InvalidInput("CollisionModel", field + " pose", "not finite");
+    validatePose(object.pose, "CollisionModel", field + " pose");
     impl_->obstacles.push_back(
         {makeGeometry(object.shape), toFcl(object.pose), boundingBox(object.pose, halfExtent(object.shape))});
   }
@@ -239,8 +241,8 @@ double CollisionModel::motionBound(const Eigen::VectorXd& joint_motion) const {
 }
 
 Eigen::VectorXd CollisionModel::linkMotionBounds(const Eigen::VectorXd& joint_motion) const {
-  if (joint_motion.size() != robot_->dof()) {
-    throw InvalidInput("motionBound", "joint_motion", "expected " + std::to_string(robot_->dof()) + " values");
+  if (joint_motion.size() != robot_->dof() || !joint_motion.allFinite()) {
+    throw InvalidInput("motionBound", "joint_motion", "expected " + std::to_string(robot_->dof()) + " finite values");
   }
   const Eigen::RowVectorXd per_primitive = joint_motion.cwiseAbs().transpose() * impl_->reach;
   Eigen::VectorXd bounds = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot_->links().size()));
@@ -341,6 +343,7 @@ double CollisionModel::minimumDistance(const Eigen::VectorXd& q, double cutoff) 
 }
 
 std::vector<bool> CollisionModel::inCollisionBatch(const Eigen::MatrixXd& trajectory) const {
+  robot_->checkConfigurations(trajectory, "inCollisionBatch");
   std::vector<bool> result(trajectory.rows());
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) result[row] = inCollision(trajectory.row(row).transpose());
   return result;
@@ -349,6 +352,8 @@ std::vector<bool> CollisionModel::inCollisionBatch(const Eigen::MatrixXd& trajec
 std::vector<std::vector<SignedDistance>> CollisionModel::signedDistancesBatch(const Eigen::MatrixXd& trajectory,
                                                                               double cutoff,
                                                                               bool with_gradients) const {
+  robot_->checkConfigurations(trajectory, "signedDistancesBatch");
+  if (!std::isfinite(cutoff)) throw InvalidInput("signedDistancesBatch", "cutoff", "must be finite");
   std::vector<std::vector<SignedDistance>> result(trajectory.rows());
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
     result[row] = signedDistances(trajectory.row(row).transpose(), cutoff, with_gradients);

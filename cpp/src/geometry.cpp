@@ -50,9 +50,10 @@ double Shape::boundingRadius() const {
 
 void Shape::validate(const std::string& source, const std::string& field) const {
   auto require_positive = [&](double value, const char* what) {
-    if (!std::isfinite(value) || value <= 0.0) {
+    if (!(value > 0.0 && value <= kMaxExtent)) {
       throw InvalidInput(source, field,
-                         std::string(what) + " must be finite and positive, got " + std::to_string(value));
+                         std::string(what) + " must be positive and at most " + numberText(kMaxExtent) + " m, got " +
+                             numberText(value));
     }
   };
   switch (type) {
@@ -69,6 +70,22 @@ void Shape::validate(const std::string& source, const std::string& field) const 
       require_positive(radius, "radius");
       require_positive(length, "length");
       break;
+  }
+}
+
+void validatePose(const Eigen::Isometry3d& pose, const std::string& source, const std::string& field) {
+  const Eigen::Matrix4d& matrix = pose.matrix();
+  if (!matrix.allFinite()) throw InvalidInput(source, field, "pose is not finite");
+  if ((matrix.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
+    throw InvalidInput(source, field, "pose's bottom row must be 0 0 0 1");
+  }
+  const Eigen::Matrix3d rotation = matrix.topLeftCorner<3, 3>();
+  if ((rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      rotation.determinant() < 0.0) {
+    throw InvalidInput(source, field, "pose's rotation is not a rotation matrix (orthonormal, determinant 1)");
+  }
+  if (matrix.col(3).head<3>().cwiseAbs().maxCoeff() > kMaxExtent) {
+    throw InvalidInput(source, field, "pose's position is farther than " + numberText(kMaxExtent) + " m out");
   }
 }
 

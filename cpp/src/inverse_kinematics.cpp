@@ -27,18 +27,36 @@ bool isDistinct(const std::vector<Eigen::VectorXd>& solutions, const Eigen::Vect
   return true;
 }
 
+void checkOptions(const IkOptions& options) {
+  auto atLeastOne = [](int value, const char* field) {
+    if (value < 1) throw InvalidInput("IkOptions", field, "must be at least 1, got " + std::to_string(value));
+  };
+  auto positive = [](double value, const char* field) {
+    if (!(value > 0.0 && std::isfinite(value))) {
+      throw InvalidInput("IkOptions", field, "must be positive and finite, got " + numberText(value));
+    }
+  };
+  atLeastOne(options.max_solutions, "max_solutions");
+  atLeastOne(options.max_attempts, "max_attempts");
+  atLeastOne(options.max_iterations, "max_iterations");
+  positive(options.position_tolerance, "position_tolerance");
+  positive(options.orientation_tolerance, "orientation_tolerance");
+  positive(options.time_limit, "time_limit");
+  if (!(options.distinct_tolerance >= 0.0 && std::isfinite(options.distinct_tolerance))) {
+    throw InvalidInput("IkOptions", "distinct_tolerance",
+                       "must be finite and not negative, got " + numberText(options.distinct_tolerance));
+  }
+}
+
 }  // namespace
 
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options) {
   robot.checkConfiguration(seed_configuration, "seed_configuration");
-  if (link < 0 || link >= static_cast<int>(robot.links().size()))
-    throw InvalidInput("solveIk", "link", "index out of range");
+  robot.checkLink(link, "solveIk");
   robot.checkJoints(joints, "solveIk");
-  if (!target.matrix().allFinite()) throw InvalidInput("solveIk", "target", "pose is not finite");
-  if (options.max_solutions < 1 || options.max_attempts < 1 || options.max_iterations < 1) {
-    throw InvalidInput("IkOptions", "max_solutions/max_attempts/max_iterations", "must be at least 1");
-  }
+  validatePose(target, "solveIk", "target");
+  checkOptions(options);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   std::mt19937_64 generator(options.seed);

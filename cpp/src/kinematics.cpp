@@ -1,5 +1,7 @@
 #include "vgc/kinematics.hpp"
 
+#include "vgc/errors.hpp"
+
 namespace vgc {
 namespace {
 
@@ -30,11 +32,16 @@ std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::V
 }
 
 Eigen::Isometry3d linkPose(const RobotModel& robot, const Eigen::VectorXd& q, int link) {
-  return linkPoses(robot, q).at(link);
+  robot.checkLink(link, "linkPose");
+  return linkPoses(robot, q)[link];
 }
 
 Jacobian pointJacobian(const RobotModel& robot, const std::vector<Eigen::Isometry3d>& poses, int link,
                        const Eigen::Vector3d& point) {
+  robot.checkLink(link, "pointJacobian");
+  if (poses.size() != robot.links().size()) {
+    throw InvalidInput("pointJacobian", "poses", "expected " + std::to_string(robot.links().size()) + " link poses");
+  }
   Jacobian result = Jacobian::Zero(6, robot.dof());
   for (int joint : robot.chain(link)) {
     const Link& child = robot.links()[robot.joints()[joint].child_link];
@@ -53,8 +60,12 @@ Jacobian pointJacobian(const RobotModel& robot, const std::vector<Eigen::Isometr
 }
 
 Jacobian jacobian(const RobotModel& robot, const Eigen::VectorXd& q, int link, const Eigen::Vector3d& point_in_link) {
+  robot.checkLink(link, "jacobian");
+  if (!point_in_link.allFinite() || point_in_link.cwiseAbs().maxCoeff() > kMaxExtent) {
+    throw InvalidInput("jacobian", "point_in_link", "must be finite and within " + numberText(kMaxExtent) + " m");
+  }
   const auto poses = linkPoses(robot, q);
-  return pointJacobian(robot, poses, link, poses.at(link) * point_in_link);
+  return pointJacobian(robot, poses, link, poses[link] * point_in_link);
 }
 
 Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& pose, const Eigen::Isometry3d& target) {

@@ -1,11 +1,15 @@
 #include "vgc/robot_model.hpp"
 
+#include <console_bridge/console.h>
 #include <tinyxml2.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <sstream>
 
 #include "vgc/errors.hpp"
@@ -38,9 +42,12 @@ Eigen::Isometry3d toEigen(const urdf::Pose& pose) {
 
 bool finite(const urdf::Vector3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-bool finite(const urdf::Pose& pose) {
+/// Finite, and the position within kMaxExtent of the origin.
+bool bounded(const urdf::Pose& pose) {
   const urdf::Rotation& r = pose.rotation;
-  return finite(pose.position) && std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.z) && std::isfinite(r.w);
+  const urdf::Vector3& p = pose.position;
+  return finite(p) && std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) <= kMaxExtent && std::isfinite(r.x) &&
+         std::isfinite(r.y) && std::isfinite(r.z) && std::isfinite(r.w);
 }
 
 /// Checks the XML structure that urdfdom would only report on the console.
@@ -60,6 +67,10 @@ void checkUrdfStructure(const std::string& urdf, const std::string& source) {
     if (!links.insert(name).second) throw InvalidInput(source, std::string("link ") + name, "duplicate link name");
   }
   if (links.empty()) throw InvalidInput(source, "link", "the robot has no links");
+  if (links.size() > static_cast<std::size_t>(RobotModel::kMaxLinks)) {
+    throw InvalidInput(source, "link",
+                       std::to_string(links.size()) + " links, more than " + std::to_string(RobotModel::kMaxLinks));
+  }
   std::map<std::string, std::string> parent_of;
   for (auto* joint = robot->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
     const char* name = joint->Attribute("name");
@@ -82,25 +93,75 @@ void checkUrdfStructure(const std::string& urdf, const std::string& source) {
       std::istringstream values(axis->Attribute("xyz") ? axis->Attribute("xyz") : "");
       double x = 0, y = 0, z = 0;
       if (!(values >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) ||
-          std::sqrt(x * x + y * y + z * z) < 1e-9) {
+          std::hypot(x, y, z) < 1e-9) {
         throw InvalidInput(source, field + " axis", "the axis must be three finite numbers, not all zero");
       }
     }
   }
-  for (const auto& [child, parent] : parent_of) {
-    std::string link = parent;
-    for (std::size_t steps = 0;; ++steps) {
-      if (link == child || steps > parent_of.size())
-        throw InvalidInput(source, "link " + child, "the joints form a cycle");
-      auto up = parent_of.find(link);
+  // Every link has at most one parent: following parents from a link reaches a root or comes back
+  // to a link on the same walk (a cycle). Links known to reach a root are not walked again.
+  enum class Walk { Unseen, Current, ReachesRoot };
+  std::map<std::string, Walk> walked;
+  for (const std::string& start : links) {
+    std::vector<const std::string*> walk;
+    for (const std::string* link = &start;;) {
+      Walk& state = walked[*link];
+      if (state == Walk::ReachesRoot) break;
+      if (state == Walk::Current) throw InvalidInput(source, "link " + *link, "the joints form a cycle");
+      state = Walk::Current;
+      walk.push_back(link);
+      auto up = parent_of.find(*link);
       if (up == parent_of.end()) break;
-      link = up->second;
+      link = &up->second;
     }
+    for (const std::string* link : walk) walked[*link] = Walk::ReachesRoot;
   }
   std::size_t roots = 0;
   for (const auto& link : links) roots += parent_of.count(link) == 0;
   if (roots != 1) throw InvalidInput(source, "link", "the links form " + std::to_string(roots) + " trees, not one");
 }
+
+/// While alive, collects what urdfdom reports (on the console otherwise); one at a time, as
+/// console_bridge's output handler is global. urdfdom reports some errors without failing, such
+/// as a collision element it could not read and then left out.
+class UrdfdomMessages : public console_bridge::OutputHandler {
+ public:
+  UrdfdomMessages() : lock_(mutex()) { console_bridge::useOutputHandler(this); }
+  ~UrdfdomMessages() override { console_bridge::restorePreviousOutputHandler(); }
+  UrdfdomMessages(const UrdfdomMessages&) = delete;
+  UrdfdomMessages& operator=(const UrdfdomMessages&) = delete;
+
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_ERROR) return;
+    text_ += (text_.empty() ? "" : "; ") + text;
+  }
+  /// True when urdfdom reported an error.
+  bool any() const { return !text_.empty(); }
+  /// Everything reported, or a default when urdfdom said nothing.
+  std::string text() const { return text_.empty() ? "urdfdom could not read the description" : text_; }
+  /// "joint NAME" or "link NAME" for the first element urdfdom names ("... for joint [NAME]"), else "robot".
+  std::string field() const {
+    std::string lower = text_;
+    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::size_t first = std::string::npos;
+    std::string kind;
+    for (const std::string element : {"joint", "link"}) {
+      const std::size_t at = lower.find(element + " [");
+      if (at < first) first = at, kind = element;
+    }
+    if (first == std::string::npos) return "robot";
+    const std::size_t name = first + kind.size() + 2;
+    return kind + " " + text_.substr(name, text_.find(']', name) - name);
+  }
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex instance;
+    return instance;
+  }
+  std::lock_guard<std::mutex> lock_;
+  std::string text_;
+};
 
 Shape shapeFromUrdf(const urdf::Geometry& geometry, const std::string& source, const std::string& field) {
   Shape shape;
@@ -133,12 +194,26 @@ class RobotModelReader {
   static RobotModel read(const std::string& urdf, const std::string& srdf, const std::string& source,
                          const std::string& srdf_source) {
     checkUrdfStructure(urdf, source);
-    urdf::ModelInterfaceSharedPtr parsed = urdf::parseURDF(urdf);
-    if (!parsed) throw InvalidInput(source, "robot", "urdfdom could not read the description");
+    urdf::ModelInterfaceSharedPtr parsed;
+    {
+      UrdfdomMessages messages;
+      parsed = urdf::parseURDF(urdf);
+      if (!parsed || messages.any()) throw InvalidInput(source, messages.field(), messages.text());
+    }
     RobotModel model;
     model.name_ = parsed->getName();
     model.tree_ = KDL::Tree(parsed->getRoot()->name);
-    addLink(model, *parsed->getRoot(), -1, source);
+    // Depth first with an explicit stack (no recursion on deep trees): parents before children,
+    // children in URDF order.
+    std::vector<std::pair<const urdf::Link*, int>> pending = {{parsed->getRoot().get(), -1}};
+    while (!pending.empty()) {
+      const auto [link, parent] = pending.back();
+      pending.pop_back();
+      const int index = addLink(model, *link, parent, source);
+      for (auto child = link->child_links.rbegin(); child != link->child_links.rend(); ++child) {
+        pending.emplace_back(child->get(), index);
+      }
+    }
     for (const auto& [name, joint] : parsed->joints_) {
       if (joint->type == urdf::Joint::FIXED) model.fixed_joints_.insert(name);
     }
@@ -153,7 +228,8 @@ class RobotModelReader {
   }
 
  private:
-  static void addLink(RobotModel& model, const urdf::Link& link, int parent, const std::string& source) {
+  /// Appends `link` below `parent` (a link index, -1 for the root) and returns its index.
+  static int addLink(RobotModel& model, const urdf::Link& link, int parent, const std::string& source) {
     const int index = static_cast<int>(model.links_.size());
     Link entry;
     entry.name = link.name;
@@ -164,7 +240,9 @@ class RobotModelReader {
     if (const auto& joint = link.parent_joint) {
       const std::string field = "joint " + joint->name;
       entry.parent_joint = joint->name;
-      if (!finite(joint->parent_to_joint_origin_transform)) throw InvalidInput(source, field + " origin", "not finite");
+      if (!bounded(joint->parent_to_joint_origin_transform)) {
+        throw InvalidInput(source, field + " origin", "must be finite and within " + numberText(kMaxExtent) + " m");
+      }
       origin = toKdl(joint->parent_to_joint_origin_transform);
       const KDL::Vector axis = origin.M * toKdl(joint->axis);
       switch (joint->type) {
@@ -189,11 +267,18 @@ class RobotModelReader {
               throw InvalidInput(source, field + " limit", "a revolute or prismatic joint needs limits");
             movable.lower = joint->limits->lower;
             movable.upper = joint->limits->upper;
-            if (!std::isfinite(movable.lower) || !std::isfinite(movable.upper) || movable.lower > movable.upper) {
-              throw InvalidInput(source, field + " limit", "lower and upper must be finite with lower <= upper");
+            if (!(std::abs(movable.lower) <= kMaxExtent && std::abs(movable.upper) <= kMaxExtent &&
+                  movable.lower <= movable.upper)) {
+              throw InvalidInput(source, field + " limit",
+                                 "lower and upper must be within +-" + numberText(kMaxExtent) + " with lower <= upper");
             }
           }
-          if (joint->limits) movable.max_velocity = joint->limits->velocity;
+          if (joint->limits) {
+            movable.max_velocity = joint->limits->velocity;
+            if (!(movable.max_velocity >= 0.0 && std::isfinite(movable.max_velocity))) {
+              throw InvalidInput(source, field + " limit", "velocity must be finite and not negative");
+            }
+          }
           entry.joint = static_cast<int>(model.joints_.size());
           chain.push_back(entry.joint);
           model.joint_index_[movable.name] = entry.joint;
@@ -210,13 +295,15 @@ class RobotModelReader {
       const auto& collision = link.collision_array[i];
       const std::string field = "link " + link.name + " collision " + std::to_string(i);
       if (!collision->geometry) throw InvalidInput(source, field, "no geometry");
-      if (!finite(collision->origin)) throw InvalidInput(source, field + " origin", "not finite");
+      if (!bounded(collision->origin)) {
+        throw InvalidInput(source, field + " origin", "must be finite and within " + numberText(kMaxExtent) + " m");
+      }
       entry.collision.push_back({shapeFromUrdf(*collision->geometry, source, field), toEigen(collision->origin)});
     }
     model.link_index_[link.name] = index;
     model.links_.push_back(std::move(entry));
     model.chains_.push_back(chain);
-    for (const auto& child : link.child_links) addLink(model, *child, index, source);
+    return index;
   }
 
   /// Each link with geometry is adjacent to its nearest ancestor with geometry.
@@ -252,13 +339,17 @@ class RobotModelReader {
          passive = passive->NextSiblingElement("passive_joint")) {
       model.passive_joints_.insert(attribute(passive, "name", "passive_joint"));
     }
+    // A group is a set of joints: one listed again (or by a chain too) counts once.
+    auto add = [](std::vector<int>& joints, int joint) {
+      if (std::find(joints.begin(), joints.end(), joint) == joints.end()) joints.push_back(joint);
+    };
     for (auto* group = robot->FirstChildElement("group"); group; group = group->NextSiblingElement("group")) {
       const std::string name = attribute(group, "name", "group");
       std::vector<int> joints;
       for (auto* joint = group->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
         const std::string joint_name = attribute(joint, "name", "group " + name + " joint");
         if (model.fixed_joints_.count(joint_name)) continue;
-        joints.push_back(indexOf(model.joint_index_, joint_name, "group " + name + " joint"));
+        add(joints, indexOf(model.joint_index_, joint_name, "group " + name + " joint"));
       }
       for (auto* chain = group->FirstChildElement("chain"); chain; chain = chain->NextSiblingElement("chain")) {
         const int base = indexOf(model.link_index_, attribute(chain, "base_link", "group " + name + " chain"),
@@ -267,7 +358,7 @@ class RobotModelReader {
                                 "group " + name + " chain tip_link");
         const auto& base_chain = model.chains_[base];
         for (int joint : model.chains_[tip]) {
-          if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) joints.push_back(joint);
+          if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) add(joints, joint);
         }
       }
       if (!joints.empty()) model.groups_[name] = joints;
@@ -283,6 +374,12 @@ class RobotModelReader {
         double value = 0.0;
         if (joint->QueryDoubleAttribute("value", &value) != tinyxml2::XML_SUCCESS || !std::isfinite(value)) {
           throw InvalidInput(source, field + " " + joint_name, "value must be a finite number");
+        }
+        const Joint& limits = model.joints_[index];
+        if (value < limits.lower - 1e-9 || value > limits.upper + 1e-9) {
+          throw InvalidInput(source, field + " " + joint_name,
+                             "value " + numberText(value) + " is outside the joint limits [" +
+                                 numberText(limits.lower) + ", " + numberText(limits.upper) + "]");
         }
         values.emplace_back(index, value);
       }
@@ -371,8 +468,14 @@ Eigen::VectorXd RobotModel::upperLimits() const {
 }
 
 bool RobotModel::withinLimits(const Eigen::VectorXd& q, double tolerance) const {
+  if (q.size() != dof()) {
+    throw InvalidInput("withinLimits", "q",
+                       "expected " + std::to_string(dof()) + " joint values, got " + std::to_string(q.size()));
+  }
   for (int i = 0; i < dof(); ++i) {
-    if (q[i] < joints_[i].lower - tolerance || q[i] > joints_[i].upper + tolerance) return false;
+    if (!std::isfinite(q[i]) || !(q[i] >= joints_[i].lower - tolerance && q[i] <= joints_[i].upper + tolerance)) {
+      return false;
+    }
   }
   return true;
 }
@@ -384,7 +487,34 @@ void RobotModel::checkConfiguration(const Eigen::VectorXd& q, const std::string&
   }
   for (int i = 0; i < dof(); ++i) {
     if (!std::isfinite(q[i])) throw InvalidInput(source, joints_[i].name, "value is not finite");
+    if (std::abs(q[i]) > kMaxExtent) {
+      throw InvalidInput(source, joints_[i].name,
+                         "value " + numberText(q[i]) + " is beyond +-" + numberText(kMaxExtent));
+    }
   }
+}
+
+void RobotModel::checkConfigurations(const Eigen::MatrixXd& trajectory, const std::string& source) const {
+  if (trajectory.cols() != dof()) {
+    throw InvalidInput(source, "trajectory",
+                       "expected a waypoints x " + std::to_string(dof()) + " array, got " +
+                           std::to_string(trajectory.rows()) + " x " + std::to_string(trajectory.cols()));
+  }
+  for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
+    checkConfiguration(trajectory.row(row).transpose(), source + " trajectory row " + std::to_string(row));
+  }
+}
+
+void RobotModel::checkLink(int link, const std::string& source, const std::string& field) const {
+  if (link < 0 || link >= static_cast<int>(links_.size())) {
+    throw InvalidInput(source, field,
+                       "index " + std::to_string(link) + " out of range [0, " + std::to_string(links_.size()) + ")");
+  }
+}
+
+const std::vector<int>& RobotModel::chain(int link) const {
+  checkLink(link, "chain");
+  return chains_[link];
 }
 
 void RobotModel::checkJoints(const std::vector<int>& joints, const std::string& source) const {
@@ -398,6 +528,8 @@ void RobotModel::checkJoints(const std::vector<int>& joints, const std::string& 
 }
 
 bool RobotModel::isCollisionAllowed(int link_a, int link_b) const {
+  checkLink(link_a, "isCollisionAllowed", "link_a");
+  checkLink(link_b, "isCollisionAllowed", "link_b");
   return link_a == link_b || allowed_.count({std::min(link_a, link_b), std::max(link_a, link_b)}) > 0;
 }
 

@@ -60,6 +60,27 @@ class CertifiedMotionValidator : public ob::DiscreteMotionValidator {
   std::function<bool(const ob::State*, const ob::State*)> certify_;
 };
 
+void checkOptions(const RrtConnectOptions& options) {
+  auto fail = [](const char* field, const std::string& problem) {
+    throw InvalidInput("RrtConnectOptions", field, problem);
+  };
+  // OMPL turns the time limit into integer nanoseconds: far larger ones overflow.
+  if (!(options.time_limit > 0.0 && options.time_limit <= 1e6)) {
+    fail("time_limit", "must be positive and at most 1e6 s, got " + numberText(options.time_limit));
+  }
+  if (!(options.range >= 0.0 && std::isfinite(options.range))) {
+    fail("range", "must be finite and not negative, got " + numberText(options.range));
+  }
+  // Each motion check takes up to 1 / resolution collision checks, with no time check between them.
+  if (!(options.resolution >= 1e-4 && options.resolution < 1.0)) {
+    fail("resolution", "must be at least 1e-4 and less than 1, got " + numberText(options.resolution));
+  }
+  if (options.waypoints < 2 || options.waypoints > kMaxRrtWaypoints) {
+    fail("waypoints",
+         "must be from 2 to " + std::to_string(kMaxRrtWaypoints) + ", got " + std::to_string(options.waypoints));
+  }
+}
+
 }  // namespace
 
 RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
@@ -77,11 +98,7 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
       throw InvalidInput("planRrtConnect", "goals", "each goal needs " + std::to_string(m) + " finite values");
     }
   }
-  if (!(options.time_limit > 0.0) || options.waypoints < 2 || !(options.range >= 0.0) ||
-      !(options.resolution > 0.0 && options.resolution < 1.0)) {
-    throw InvalidInput("RrtConnectOptions", "options",
-                       "time_limit > 0, waypoints >= 2, range >= 0, 0 < resolution < 1");
-  }
+  checkOptions(options);
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
 
   auto toFull = [&](const ob::State* state) {

@@ -10,11 +10,25 @@ namespace vgc {
 TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::MatrixXd& trajectory,
                                 const TrajectoryCheckOptions& options) {
   const RobotModel& robot = model.robot();
-  if (trajectory.cols() != robot.dof() || trajectory.rows() < 1) {
-    throw InvalidInput("checkTrajectory", "trajectory",
-                       "expected a waypoints x " + std::to_string(robot.dof()) + " array");
+  if (trajectory.rows() < 1) throw InvalidInput("checkTrajectory", "trajectory", "no waypoints");
+  robot.checkConfigurations(trajectory, "checkTrajectory");
+  if (!(options.query_cutoff > 0.0 && std::isfinite(options.query_cutoff))) {
+    throw InvalidInput("TrajectoryCheckOptions", "query_cutoff",
+                       "must be positive and finite, got " + numberText(options.query_cutoff));
   }
-  if (!trajectory.allFinite()) throw InvalidInput("checkTrajectory", "trajectory", "not finite");
+  if (!(options.min_clearance >= 0.0 && options.min_clearance < options.query_cutoff)) {
+    throw InvalidInput("TrajectoryCheckOptions", "min_clearance",
+                       "must be at least 0 and less than query_cutoff (" + numberText(options.query_cutoff) +
+                           "), got " + numberText(options.min_clearance));
+  }
+  if (!(options.limit_tolerance >= 0.0 && std::isfinite(options.limit_tolerance))) {
+    throw InvalidInput("TrajectoryCheckOptions", "limit_tolerance",
+                       "must be finite and not negative, got " + numberText(options.limit_tolerance));
+  }
+  if (options.max_queries_per_segment < 1) {
+    throw InvalidInput("TrajectoryCheckOptions", "max_queries_per_segment",
+                       "must be at least 1, got " + std::to_string(options.max_queries_per_segment));
+  }
   TrajectoryCheck result;
   result.min_clearance = options.query_cutoff;
   auto fail = [&](int segment, const std::string& reason) {

@@ -4,11 +4,13 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <mutex>
+#include <numeric>
 
-#include "trajopt_nlp.hpp"
+#include "trajopt_sqp.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/inverse_kinematics.hpp"
 #include "vgc/kinematics.hpp"
@@ -19,38 +21,53 @@ namespace vgc {
 namespace {
 
 /// Debian's Ipopt solves its linear systems with sequential MUMPS, whose global state makes
-/// concurrent solves crash (seen: "Attempt to DEALLOCATE unallocated 'load_flops'"), so TrajOpt
-/// solves run one at a time in a process; run processes for parallel TrajOpt.
+/// concurrent solves crash (seen: "Attempt to DEALLOCATE unallocated 'load_flops'"), so Ipopt runs
+/// one solve at a time in a process; collision queries between the solves run concurrently.
 std::mutex ipopt_mutex;
 
+using detail::ConvexSubproblem;
 using detail::costMatrix;
+using detail::Linearisation;
 using detail::Problem;
 using detail::rotationError;
 using detail::Sample;
-using detail::TrajOptNlp;
+using detail::Violation;
 
-std::string statusName(Ipopt::ApplicationReturnStatus status) {
-  switch (status) {
-    case Ipopt::Solve_Succeeded:
-      return "solved";
-    case Ipopt::Solved_To_Acceptable_Level:
-      return "solved_to_acceptable_level";
-    case Ipopt::Infeasible_Problem_Detected:
-      return "infeasible";
-    case Ipopt::Maximum_Iterations_Exceeded:
-      return "max_iterations";
-    case Ipopt::Maximum_CpuTime_Exceeded:
-      return "time_limit";
-    case Ipopt::Restoration_Failed:
-      return "restoration_failed";
-    case Ipopt::Search_Direction_Becomes_Too_Small:
-      return "search_direction_too_small";
-    case Ipopt::Diverging_Iterates:
-      return "diverging";
-    default:
-      return "ipopt_error_" + std::to_string(static_cast<int>(status));
+/// Ipopt set up for the convex subproblems, used (and created and destroyed) under the mutex.
+class QpSolver {
+ public:
+  QpSolver(int print_level) {
+    const std::lock_guard<std::mutex> lock(ipopt_mutex);
+    app_ = IpoptApplicationFactory();
+    app_->Options()->SetStringValue("sb", "yes");
+    app_->Options()->SetIntegerValue("print_level", std::max(0, print_level - 1));
+    app_->Options()->SetStringValue("option_file_name", "");  // no ipopt.opt from the working directory
+    app_->Options()->SetStringValue("mehrotra_algorithm", "yes");
+    app_->Options()->SetStringValue("hessian_constant", "yes");
+    app_->Options()->SetStringValue("jac_c_constant", "yes");
+    app_->Options()->SetStringValue("jac_d_constant", "yes");
+    app_->Options()->SetNumericValue("tol", 1e-4);
+    app_->Options()->SetIntegerValue("max_iter", 200);
+    ready_ = app_->Initialize() == Ipopt::Solve_Succeeded;
   }
-}
+  ~QpSolver() {
+    const std::lock_guard<std::mutex> lock(ipopt_mutex);
+    app_ = nullptr;
+  }
+  QpSolver(const QpSolver&) = delete;
+  QpSolver& operator=(const QpSolver&) = delete;
+
+  bool ready() const { return ready_; }
+  Ipopt::ApplicationReturnStatus solve(const Ipopt::SmartPtr<Ipopt::TNLP>& qp, double wall_time) {
+    const std::lock_guard<std::mutex> lock(ipopt_mutex);
+    app_->Options()->SetNumericValue("max_wall_time", std::max(wall_time, 1e-3));
+    return app_->OptimizeTNLP(qp);
+  }
+
+ private:
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
+  bool ready_ = false;
+};
 
 /// Samples: every waypoint after the start, and `steps[k]` points inside each segment k.
 std::vector<Sample> makeSamples(int n, const std::vector<int>& steps) {
@@ -62,12 +79,110 @@ std::vector<Sample> makeSamples(int n, const std::vector<int>& steps) {
   return samples;
 }
 
+/// Why a pose goal cannot be met, or empty: the links rigidly attached to the goal link have known
+/// poses at the goal, so an obstacle they hit there rules the goal out before any optimisation.
+std::string goalPoseClash(const CollisionModel& model, const Eigen::VectorXd& start, const TrajOptGoal& goal,
+                          const TrajOptOptions& options, double tolerance) {
+  const RobotModel& robot = model.robot();
+  const auto& links = robot.links();
+  std::vector<int> component(links.size());
+  std::iota(component.begin(), component.end(), 0);
+  // Links are stored parents first, so a fixed child joins its parent's component in one pass.
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    if (links[l].parent >= 0 && links[l].joint < 0) component[l] = component[links[l].parent];
+  }
+  const auto poses = linkPoses(robot, start);
+  const Eigen::Isometry3d to_goal = goal.pose * poses[goal.link].inverse();
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    if (component[l] != component[goal.link]) continue;
+    for (const auto& primitive : links[l].collision) {
+      const Primitive placed{primitive.shape, to_goal * poses[l] * primitive.pose};
+      for (std::size_t o = 0; o < model.objects().size(); ++o) {
+        const WorldObject& object = model.objects()[o];
+        auto own = options.object_safety_distance.find(static_cast<int>(o));
+        const double required = own == options.object_safety_distance.end() ? options.safety_distance : own->second;
+        const double distance = primitiveSignedDistance(placed, Primitive{object.shape, object.pose});
+        if (distance < std::max(1e-4, required - tolerance)) {
+          return "at the goal pose " + links[l].name + " is " + std::to_string(distance) + " m from '" + object.id +
+                 "' (needs " + std::to_string(required) + ")";
+        }
+      }
+    }
+  }
+  return "";
+}
+
+void checkWeights(const CostWeights& weights, const std::string& source) {
+  for (const auto& [weight, name] : {std::pair<double, const char*>{weights.velocity, "weights.velocity"},
+                                     {weights.acceleration, "weights.acceleration"},
+                                     {weights.jerk, "weights.jerk"}}) {
+    if (!(weight >= 0.0 && weight <= 1e6))
+      throw InvalidInput(source, name, "must be in [0, 1e6], got " + numberText(weight));
+  }
+}
+
+/// Collision samples inside one segment, at most: a QP with a few hundred samples per segment can
+/// take minutes in one MUMPS factorisation (beyond any time limit) or crash Ipopt.
+constexpr int kMaxSegmentSamples = 64;
+
+/// Throws InvalidInput naming the first field out of range. The upper bounds keep the QPs' numbers
+/// far from overflow (Ipopt crashed on a jerk weight of 1e300) and their sizes bounded.
+void checkOptions(const TrajOptOptions& options, int objects) {
+  auto require = [](bool ok, const char* field, const std::string& range, double value) {
+    if (!ok) throw InvalidInput("TrajOptOptions", field, "must be " + range + ", got " + numberText(value));
+  };
+  checkWeights(options.weights, "TrajOptOptions");
+  require(options.safety_distance >= 0.0 && options.safety_distance <= 1.0, "safety_distance", "in [0, 1] m",
+          options.safety_distance);
+  require(options.activation_margin > 0.0 && options.activation_margin <= 1.0, "activation_margin", "in (0, 1] m",
+          options.activation_margin);
+  require(options.interpolation_steps >= 0 && options.interpolation_steps <= 10, "interpolation_steps", "from 0 to 10",
+          options.interpolation_steps);
+  require(options.position_tolerance > 0.0 && std::isfinite(options.position_tolerance), "position_tolerance",
+          "positive and finite", options.position_tolerance);
+  require(options.orientation_tolerance > 0.0 && std::isfinite(options.orientation_tolerance), "orientation_tolerance",
+          "positive and finite", options.orientation_tolerance);
+  require(options.penalty > 0.0 && options.penalty <= 1e6, "penalty", "in (0, 1e6]", options.penalty);
+  require(options.penalty_growth > 1.0 && options.penalty_growth <= 100.0, "penalty_growth", "in (1, 100]",
+          options.penalty_growth);
+  require(options.max_penalty_increases >= 0 && options.max_penalty_increases <= 10, "max_penalty_increases",
+          "from 0 to 10", options.max_penalty_increases);
+  require(options.trust_region > 0.0 && options.trust_region <= 1e3, "trust_region", "in (0, 1e3]",
+          options.trust_region);
+  require(options.min_improvement >= 0.0 && options.min_improvement <= 1.0, "min_improvement", "in [0, 1]",
+          options.min_improvement);
+  require(options.max_joint_step >= 0.0 && options.max_joint_step <= kMaxExtent, "max_joint_step",
+          "in [0, " + numberText(kMaxExtent) + "]", options.max_joint_step);
+  require(options.max_iterations >= 1, "max_iterations", "at least 1", options.max_iterations);
+  require(options.max_refinements >= 0 && options.max_refinements <= 5, "max_refinements", "from 0 to 5",
+          options.max_refinements);
+  require(options.time_limit > 0.0 && std::isfinite(options.time_limit), "time_limit", "positive and finite",
+          options.time_limit);
+  require(options.print_level >= 0 && options.print_level <= 13, "print_level", "from 0 to 13 (Ipopt's levels + 1)",
+          options.print_level);
+  for (const auto& [object, distance] : options.object_safety_distance) {
+    require(object >= 0 && object < objects, "object_safety_distance", "keyed by world object indices", object);
+    require(distance >= 0.0 && distance <= 1.0, "object_safety_distance", "in [0, 1] m", distance);
+  }
+}
+
 }  // namespace
 
 double trajectoryCost(const Eigen::MatrixXd& trajectory, const CostWeights& weights) {
-  if (!trajectory.allFinite()) throw InvalidInput("trajectoryCost", "trajectory", "not finite");
-  const Eigen::MatrixXd p = costMatrix(static_cast<int>(trajectory.rows()), weights);
-  return (trajectory.transpose() * p * trajectory).trace();
+  if (!trajectory.allFinite() || (trajectory.size() > 0 && trajectory.cwiseAbs().maxCoeff() > kMaxExtent)) {
+    throw InvalidInput("trajectoryCost", "trajectory", "values must be finite and within +-" + numberText(kMaxExtent));
+  }
+  checkWeights(weights, "trajectoryCost");
+  // The sums of squared first, second and third differences: costMatrix's quadratic form without
+  // its waypoints x waypoints matrix.
+  double cost = 0.0;
+  Eigen::MatrixXd differences = trajectory;
+  for (const double weight : {weights.velocity, weights.acceleration, weights.jerk}) {
+    if (differences.rows() < 2) break;
+    differences = (differences.bottomRows(differences.rows() - 1) - differences.topRows(differences.rows() - 1)).eval();
+    cost += weight * differences.squaredNorm();
+  }
+  return cost;
 }
 
 TrajOptGoal TrajOptGoal::jointGoal(const Eigen::VectorXd& joints) {
@@ -94,15 +209,14 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   robot.checkConfiguration(start, "start");
   robot.checkJoints(joints, "solveTrajOpt");
   const int m = static_cast<int>(joints.size());
-  if (waypoints < 3) throw InvalidInput("solveTrajOpt", "waypoints", "need at least 3 waypoints");
+  if (waypoints < 3 || waypoints > kMaxTrajOptWaypoints) {
+    throw InvalidInput(
+        "solveTrajOpt", "waypoints",
+        "must be from 3 to " + std::to_string(kMaxTrajOptWaypoints) + ", got " + std::to_string(waypoints));
+  }
   if (!std::isfinite(tolerance) || tolerance <= 0.0)
     throw InvalidInput("solveTrajOpt", "tolerance", "must be positive");
-  if (!(options.safety_distance >= 0.0) || !(options.activation_margin > 0.0) || options.interpolation_steps < 0 ||
-      options.max_iterations < 1 || options.max_refinements < 0 || !(options.time_limit > 0.0) ||
-      !(options.max_joint_step >= 0.0) || !(options.position_tolerance > 0.0) ||
-      !(options.orientation_tolerance > 0.0)) {
-    throw InvalidInput("TrajOptOptions", "options", "out of range (see the field documentation)");
-  }
+  checkOptions(options, static_cast<int>(model.objects().size()));
   Eigen::VectorXd start_group(m);
   for (int j = 0; j < m; ++j) start_group[j] = start[joints[j]];
   if (goal.kind == TrajOptGoal::Kind::Joints) {
@@ -113,10 +227,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     for (int j = 0; j < m; ++j) full[joints[j]] = goal.joints[j];
     if (!robot.withinLimits(full, 1e-9)) throw InvalidInput("solveTrajOpt", "goal", "outside the joint limits");
   } else {
-    if (goal.link < 0 || goal.link >= static_cast<int>(robot.links().size())) {
-      throw InvalidInput("solveTrajOpt", "goal.link", "index out of range");
-    }
-    if (!goal.pose.matrix().allFinite()) throw InvalidInput("solveTrajOpt", "goal.pose", "not finite");
+    robot.checkLink(goal.link, "solveTrajOpt", "goal.link");
+    validatePose(goal.pose, "solveTrajOpt", "goal.pose");
   }
 
   TrajOptResult result;
@@ -134,6 +246,15 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       return result;
     }
   }
+  if (goal.kind == TrajOptGoal::Kind::Pose) {
+    const std::string clash = goalPoseClash(model, start, goal, options, tolerance);
+    if (!clash.empty()) {
+      result.status = "invalid_goal";
+      result.message = clash;
+      result.solve_time = elapsed();
+      return result;
+    }
+  }
   Eigen::MatrixXd q(waypoints, m);
   if (initial_trajectory.size() == 0) {
     Eigen::VectorXd end = start_group;
@@ -142,12 +263,23 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     } else {
       IkOptions ik;
       ik.time_limit = std::max(0.05, 0.2 * options.time_limit);
+      ik.position_tolerance = 0.5 * options.position_tolerance;
+      ik.orientation_tolerance = 0.5 * options.orientation_tolerance;
       const IkResult solutions = solveIk(robot, joints, goal.link, goal.pose, start, ik);
+      // The optimiser cannot reach a pose that IK (which ignores obstacles) cannot.
+      if (solutions.solutions.empty()) {
+        result.status = "unreachable_goal";
+        result.message = "no IK solution for the goal pose in " + std::to_string(solutions.attempts) + " attempts";
+        result.solve_time = elapsed();
+        return result;
+      }
+      // The nearest solution to the start, preferring collision-free ones.
       double best = std::numeric_limits<double>::infinity();
       for (const auto& solution : solutions.solutions) {
         Eigen::VectorXd group(m);
         for (int j = 0; j < m; ++j) group[j] = solution[joints[j]];
-        if ((group - start_group).norm() < best) best = (group - start_group).norm(), end = group;
+        const double distance = (group - start_group).norm() + (model.inCollision(solution) ? 1e3 : 0.0);
+        if (distance < best) best = distance, end = group;
       }
     }
     for (int k = 0; k < waypoints; ++k) {
@@ -168,84 +300,105 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
 
   Problem problem{model, joints, start, goal, options, waypoints, m, costMatrix(waypoints, options.weights), {}};
   for (const auto& [name, end] : ends) {
-    for (const auto& entry : model.signedDistances(end, options.safety_distance, false)) {
+    for (const auto& entry : model.signedDistances(end, problem.cutoff() - options.activation_margin, false)) {
       auto [it, inserted] = problem.end_clearance.emplace(entry.pair, entry.distance);
       if (!inserted) it->second = std::min(it->second, entry.distance);
     }
   }
   std::vector<int> steps(waypoints - 1, options.interpolation_steps);
-  const double cutoff = options.safety_distance + options.activation_margin;
   auto fullTrajectory = [&](const Eigen::MatrixXd& group) {
     Eigen::MatrixXd full = start.transpose().replicate(waypoints, 1);
     for (int j = 0; j < m; ++j) full.col(joints[j]) = group.col(j);
     return full;
   };
-  auto collisionShortfall = [&](const Eigen::MatrixXd& group, const std::vector<Sample>& at) {
-    double shortfall = 0.0;
-    for (const auto& sample : at) {
-      for (const auto& entry : model.signedDistances(problem.configuration(group, sample), cutoff, false)) {
-        shortfall = std::max(shortfall, problem.requiredClearance(entry.pair) - entry.distance);
-      }
-    }
-    return shortfall;
-  };
 
-  // Held until the end: declared before `app`, so released after MUMPS is torn down with it.
-  const std::lock_guard<std::mutex> ipopt_lock(ipopt_mutex);
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetIntegerValue("print_level", options.print_level);
-  app->Options()->SetStringValue("hessian_approximation", "exact");
-  app->Options()->SetStringValue("mu_strategy", "adaptive");
-  app->Options()->SetNumericValue("tol", 1e-4);
-  app->Options()->SetNumericValue("constr_viol_tol", tolerance);
-  app->Options()->SetNumericValue("acceptable_constr_viol_tol", tolerance);
-  app->Options()->SetNumericValue("acceptable_tol", 1e-2);
-  app->Options()->SetIntegerValue("acceptable_iter", 5);
-  app->Options()->SetIntegerValue("max_iter", options.max_iterations);
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+  QpSolver qp_solver(options.print_level);
+  if (!qp_solver.ready()) {
     result.status = "ipopt_initialisation_failed";
     result.message = "Ipopt could not be initialised";
     return result;
   }
-
-  std::vector<Sample> samples = makeSamples(waypoints, steps);
+  // TrajOpt's sequential convex optimisation: l1 penalties on the violations, a trust region on the
+  // steps, the penalty raised until the violations are within the tolerance; then denser collision
+  // samples where the dense check still finds a collision between waypoints.
+  const RobotModel& model_robot = model.robot();
+  for (int k = 1; k < waypoints; ++k) {
+    for (int j = 0; j < m; ++j) {
+      const Joint& joint = model_robot.joints()[joints[j]];
+      q(k, j) = std::clamp(q(k, j), joint.lower, joint.upper);
+    }
+  }
   double penalty = options.penalty;
-  for (int round = 0; round <= options.max_refinements; ++round) {
-    const double remaining = options.time_limit - elapsed();
-    if (remaining <= 0.0) {
-      result.status = "time_limit";
-      break;
-    }
-    app->Options()->SetNumericValue("max_cpu_time", remaining);
-    Ipopt::SmartPtr<TrajOptNlp> nlp = new TrajOptNlp(problem, samples, q, penalty);
-    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(nlp);
-    result.status = statusName(status);
-    ++result.solves;
-    result.iterations += nlp->iterations();
-    if (!nlp->solution().allFinite()) break;
-    q = nlp->solution();
-    // Refine: a stiffer penalty while pairs stay too close; denser samples where the dense check fails.
-    bool refine = false;
-    if (collisionShortfall(q, samples) > tolerance) {
+  double trust = options.trust_region;
+  bool out_of_budget = false;
+  result.status = "converged";
+  std::vector<Sample> samples = makeSamples(waypoints, steps);
+  for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
+    for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
+      for (bool converged = false; !converged;) {
+        if (result.iterations >= options.max_iterations || elapsed() >= options.time_limit) {
+          result.status = result.iterations >= options.max_iterations ? "max_iterations" : "time_limit";
+          out_of_budget = true;
+          break;
+        }
+        ++result.iterations;
+        const Violation current = detail::violation(problem, samples, q);
+        const double merit = detail::merit(problem, q, current, penalty);
+        const Linearisation linearisation = detail::linearise(problem, samples, q);
+        if (options.print_level > 0) {
+          std::fprintf(stderr,
+                       "sqp %3d merit %.5g cost %.5g collision %.4g goal %.4g penalty %.3g trust %.3g rows %zu\n",
+                       result.iterations, merit, detail::merit(problem, q, {}, 0.0), current.collision_max,
+                       current.goal_max, penalty, trust, linearisation.collisions.size());
+        }
+        // Shrink the trust region until the model's predicted improvement is (mostly) real.
+        while (true) {
+          Ipopt::SmartPtr<ConvexSubproblem> qp = new ConvexSubproblem(problem, linearisation, q, penalty, trust);
+          qp_solver.solve(qp, options.time_limit - elapsed());
+          ++result.solves;
+          const double predicted = merit - qp->modelValue();
+          if (qp->solved() && predicted < std::max(1e-6, options.min_improvement * merit)) {
+            converged = true;
+            break;
+          }
+          if (qp->solved()) {
+            const Violation next = detail::violation(problem, samples, qp->solution());
+            const double actual = merit - detail::merit(problem, qp->solution(), next, penalty);
+            if (actual > 0.25 * predicted) {
+              q = qp->solution();
+              trust = std::min(1.5 * trust, options.trust_region * 10.0);
+              converged = options.stop_at_tolerance && std::max(next.collision_max, next.goal_max) <= tolerance;
+              break;
+            }
+          }
+          trust *= 0.25;
+          if (trust < 1e-4 || elapsed() >= options.time_limit) {
+            converged = true;
+            break;
+          }
+        }
+      }
+      const Violation reached = detail::violation(problem, samples, q);
+      if (std::max(reached.collision_max, reached.goal_max) <= tolerance) break;
       penalty *= options.penalty_growth;
-      refine = true;
+      trust = std::max(trust, 0.1 * options.trust_region);
     }
+    bool densified = false;
     const Eigen::MatrixXd full = fullTrajectory(q);
     for (int k = 0; k + 1 < waypoints; ++k) {
       if (!checkTrajectory(model, full.middleRows(k, 2)).valid) {
-        steps[k] = 2 * steps[k] + 1;
-        refine = true;
+        steps[k] = std::min(2 * steps[k] + 1, kMaxSegmentSamples);
+        densified = true;
       }
     }
-    if (!refine || round == options.max_refinements) break;
+    if (!densified) break;
     samples = makeSamples(waypoints, steps);
   }
 
   // Measure the result: violations over the final samples (every pair), goal errors, dense check.
   result.trajectory = q;
   result.cost = trajectoryCost(q);
-  result.collision_violation = collisionShortfall(q, samples);
+  result.collision_violation = detail::violation(problem, samples, q).collision_max;
   const Eigen::MatrixXd full = fullTrajectory(q);
   for (int k = 0; k < waypoints; ++k) {
     for (int j = 0; j < m; ++j) {

@@ -1,10 +1,23 @@
 """Typed reads from parsed YAML/JSON that name the offending field in every error."""
 
 import math
+import reprlib
 
 import numpy as np
 
+from ._core import kMaxExtent
 from .errors import invalid
+
+_BRIEF = reprlib.Repr()
+_BRIEF.maxlevel, _BRIEF.maxlist, _BRIEF.maxdict, _BRIEF.maxstring, _BRIEF.maxother = 2, 4, 4, 40, 40
+
+
+def brief(value) -> str:
+    """A short repr for error messages: YAML aliases can make a small file a huge (or recursive) value."""
+    try:
+        return _BRIEF.repr(value)
+    except ValueError:  # an integer beyond Python's limit on digits to print
+        return f"a {type(value).__name__} too large to print"
 
 
 class Fields:
@@ -42,12 +55,31 @@ class Fields:
             raise self.error(full, "expected a non-empty string")
         return value
 
+    def text(self, value, field: str) -> str:
+        """A string, possibly empty; None (a missing value) reads as empty."""
+        if value is None:
+            return ""
+        if not isinstance(value, str):
+            raise self.error(field, f"expected a string, got {brief(value)}")
+        return value
+
     def number(self, value, field: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(field, f"expected a number, got {value!r}")
-        if not math.isfinite(value):
+            raise self.error(field, f"expected a number, got {brief(value)}")
+        try:
+            number = float(value)
+        except OverflowError:
+            raise self.error(field, "must be finite, got an integer too large for a float") from None
+        if not math.isfinite(number):
             raise self.error(field, f"must be finite, got {value!r}")
-        return float(value)
+        return number
+
+    def joint_value(self, value, field: str) -> float:
+        """A joint position (rad or m): a number within kMaxExtent, as the C++ core requires."""
+        number = self.number(value, field)
+        if abs(number) > kMaxExtent:
+            raise self.error(field, f"must lie within +-{kMaxExtent:g}, got {number:g}")
+        return number
 
     def vector(self, value, field: str, length: int) -> np.ndarray:
         items = self.sequence(value, field)
@@ -57,9 +89,19 @@ class Fields:
 
     def positive_vector(self, value, field: str, length: int) -> np.ndarray:
         vector = self.vector(value, field, length)
-        if np.any(vector <= 0):
-            raise self.error(field, f"sizes must be positive, got {vector.tolist()}")
+        if np.any(vector <= 0) or np.any(vector > kMaxExtent):
+            raise self.error(field, f"sizes must be positive and at most {kMaxExtent:g} m, got {vector.tolist()}")
         return vector
+
+    def position(self, value, field: str) -> np.ndarray:
+        """x y z (m), each within kMaxExtent of the origin."""
+        return self.bounded(self.vector(value, field, 3), field)
+
+    def bounded(self, position: np.ndarray, field: str, origin: str = "the origin") -> np.ndarray:
+        """`position`, unless a coordinate lies farther than kMaxExtent from `origin`."""
+        if np.any(np.abs(position) > kMaxExtent):
+            raise self.error(field, f"must lie within {kMaxExtent:g} m of {origin}, got {position.tolist()}")
+        return position
 
     def quaternion(self, value, field: str) -> np.ndarray:
         """A unit quaternion x y z w (normalised when within 1e-3 of unit length)."""

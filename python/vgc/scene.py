@@ -100,6 +100,7 @@ class Scene:
     target: str | None = None
     source: str = ""
     base_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+    fixed_grasp: dict | None = None  # hand-chosen grasp parameters (face, theta, s, alpha) for Fixed Goal
 
     def object(self, object_id: str) -> SceneObject:
         for obj in self.objects:
@@ -144,6 +145,7 @@ class Scene:
             "robot": self.robot_name,
             "group": self.group,
             "target": self.target,
+            "fixed_grasp": self.fixed_grasp,
             "start": {j.name: float(v) for j, v in zip(self.robot.joints, self.start, strict=True)},
             "objects": [o.to_dict() for o in self.objects],
         }

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ._fields import Fields
+from ._fields import Fields, brief
 from .errors import invalid
 from .robot import RobotModel, load_robot, robot_by_name
 from .scene import DIMENSION_COUNT, OBJECT_TYPES, Scene, SceneObject, pose_matrix, quaternion_from_rotation
@@ -43,6 +43,12 @@ def read_yaml(path) -> object:
         raise invalid(path, where, f"malformed YAML: {getattr(error, 'problem', error)}") from None
     except UnicodeDecodeError:
         raise invalid(path, "file", "not a text file") from None
+    except RecursionError:
+        raise invalid(path, "yaml", "nested too deeply") from None
+    except ValueError as error:  # an integer beyond Python's limit on digits
+        raise invalid(path, "yaml", str(error)) from None
+    except OSError as error:
+        raise invalid(path, "file", f"cannot read: {error.strerror}") from None
 
 
 def load_scene(scene, request=None) -> Scene:
@@ -94,13 +100,15 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
             field = f"goal_constraints[0].joint_constraints[{i}]"
             constraint = fields.mapping(constraint, field)
             name = fields.get(constraint, "joint_name", field, kind=str)
-            goal[name] = fields.number(fields.get(constraint, "position", field), f"{field}.position")
+            if name in goal:
+                raise invalid(path, f"{field}.joint_name", f"duplicate joint '{name}'")
+            goal[name] = fields.joint_value(fields.get(constraint, "position", field), f"{field}.position")
             if not robot.knowsJoint(name):
                 raise invalid(path, f"{field}.joint_name", f"unknown joint '{name}'")
         goal = goal or None
-    group = fields.get(data, "group_name", "", default=None)
+    group = fields.get(data, "group_name", "", default=None, kind=str)
     if group is not None:
-        _check_group(robot, str(group), fields, "group_name")
+        _check_group(robot, group, fields, "group_name")
     for name in start:
         if not robot.knowsJoint(name):
             raise invalid(path, "start_state.joint_state.name", f"unknown joint '{name}'")
@@ -123,7 +131,7 @@ def _joint_state(joint_state: dict, fields: Fields, field: str) -> dict[str, flo
             raise fields.error(f"{field}.name[{i}]", "expected a joint name")
         if name in values:
             raise fields.error(f"{field}.name[{i}]", f"duplicate joint '{name}'")
-        values[name] = fields.number(position, f"{field}.position[{i}]")
+        values[name] = fields.joint_value(position, f"{field}.position[{i}]")
     return values
 
 
@@ -144,7 +152,7 @@ def _joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fie
 
 def _read_pose(data: dict, fields: Fields, field: str, orientation_key: str) -> tuple[np.ndarray, np.ndarray]:
     pose = fields.mapping(data, field)
-    position = fields.vector(fields.get(pose, "position", field), f"{field}.position", 3)
+    position = fields.position(fields.get(pose, "position", field), f"{field}.position")
     quaternion = fields.quaternion(fields.get(pose, orientation_key, field), f"{field}.{orientation_key}")
     return position, quaternion
 
@@ -154,6 +162,7 @@ def _make_object(object_id, kind, dimensions, position, quaternion, base_from_fr
         raise fields.error(f"{field}.type", f"unknown type '{kind}' (one of {', '.join(OBJECT_TYPES)})")
     dims = fields.positive_vector(dimensions, f"{field}.dimensions", DIMENSION_COUNT[kind])
     pose = base_from_frame @ pose_matrix(position, quaternion)
+    fields.bounded(pose[:3, 3], field, "the robot base")
     return SceneObject(object_id, kind, tuple(dims), pose[:3, 3], quaternion_from_rotation(pose[:3, :3]))
 
 
@@ -168,15 +177,17 @@ def _unique(objects: list[SceneObject], fields: Fields, field: str) -> list[Scen
 
 def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
     version = data["vgc_scene"]
-    if version != FORMAT_VERSION:
-        raise fields.error("vgc_scene", f"unsupported format version {version!r} (this vgc reads {FORMAT_VERSION})")
+    if type(version) is not int or version != FORMAT_VERSION:
+        raise fields.error(
+            "vgc_scene", f"unsupported format version {brief(version)} (this vgc reads {FORMAT_VERSION})"
+        )
     robot_entry = fields.get(data, "robot", "", default="fetch")
     if isinstance(robot_entry, str):
         robot_name, robot = robot_entry, robot_by_name(robot_entry, str(path))
     else:
         robot_entry = fields.mapping(robot_entry, "robot")
         urdf = path.parent / fields.get(robot_entry, "urdf", "robot", kind=str)
-        srdf = robot_entry.get("srdf")
+        srdf = fields.get(robot_entry, "srdf", "robot", default=None, kind=str)
         robot_name, robot = urdf.stem, load_robot(urdf, None if srdf is None else path.parent / srdf)
     world_from_base = np.eye(4)
     if "base_pose" in data:
@@ -193,13 +204,12 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         dimensions = fields.get(entry, "dimensions", field)
         objects.append(_make_object(object_id, kind, dimensions, position, quaternion, base_from_world, fields, field))
     _unique(objects, fields, "objects")
-    group = str(
-        fields.get(
-            data,
-            "group",
-            "",
-            default="arm_with_torso" if "arm_with_torso" in robot.groupNames() else robot.groupNames()[0],
-        )
+    group = fields.get(
+        data,
+        "group",
+        "",
+        default="arm_with_torso" if "arm_with_torso" in robot.groupNames() else robot.groupNames()[0],
+        kind=str,
     )
     _check_group(robot, group, fields, "group")
     start_entry = fields.get(data, "start", "", default=None)
@@ -210,27 +220,43 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
             raise fields.error("start", f"unknown named configuration '{start_entry}'")
         start = robot.namedConfiguration(start_entry)
     else:
-        values = {str(k): fields.number(v, f"start.{k}") for k, v in fields.mapping(start_entry, "start").items()}
+        values = {str(k): fields.joint_value(v, f"start.{k}") for k, v in fields.mapping(start_entry, "start").items()}
         start = _joint_values(robot, values, robot.defaultConfiguration(), fields, "start")
-    target = fields.get(data, "target", "", default=None)
+    target = fields.get(data, "target", "", default=None, kind=str)
+    fixed_grasp = None
+    if "fixed_grasp" in data:
+        fixed_grasp = _read_fixed_grasp(fields.get(data, "fixed_grasp", "", kind=dict), fields)
     scene = Scene(
-        name=str(fields.get(data, "name", "", default=path.stem)),
+        name=fields.get(data, "name", "", default=path.stem, kind=str),
         robot=robot,
         robot_name=robot_name,
         start=np.asarray(start, dtype=float),
         group=group,
         objects=objects,
-        target=None if target is None else str(target),
+        target=target,
         source=str(path),
         base_pose=world_from_base,
+        fixed_grasp=fixed_grasp,
     )
     if scene.target is not None and scene.target not in {o.id for o in objects}:
         raise fields.error("target", f"unknown object '{scene.target}'")
     return scene
 
 
+def _read_fixed_grasp(entry: dict, fields: Fields) -> dict:
+    """The hand-chosen grasp of the Fixed Goal baseline: face, theta, s and (round objects) alpha."""
+    unknown = set(entry) - {"face", "theta", "s", "alpha"}
+    if unknown:
+        raise fields.error(f"fixed_grasp.{sorted(map(str, unknown))[0]}", "unknown key (face, theta, s, alpha)")
+    grasp = {"face": str(fields.get(entry, "face", "fixed_grasp", kind=str))}
+    for key in ("theta", "s", "alpha"):
+        default = ... if key != "alpha" else 0.0
+        grasp[key] = fields.number(fields.get(entry, key, "fixed_grasp", default=default), f"fixed_grasp.{key}")
+    return grasp
+
+
 def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
-    robot_name = str(fields.get(data, "robot_model_name", "", default="fetch"))
+    robot_name = fields.get(data, "robot_model_name", "", default="fetch", kind=str)
     robot = robot_by_name(robot_name, str(path))
     root = robot.links[0].name
     world = fields.get(data, "world", "", default={}, kind=dict)
@@ -240,7 +266,7 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
         entry = fields.mapping(entry, field)
         object_id = str(fields.get(entry, "id", field, kind=str))
         header = fields.get(entry, "header", field, default={}, kind=dict)
-        frame = header.get("frame_id", root) or root
+        frame = fields.text(header.get("frame_id"), f"{field}.header.frame_id") or root
         if frame not in (root, "/" + root):
             raise fields.error(f"{field}.header.frame_id", f"unknown frame '{frame}' (objects must be in '{root}')")
         if entry.get("meshes") or entry.get("planes"):
@@ -268,7 +294,7 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
         values = _joint_state(joint_state, fields, "robot_state.joint_state")
         start = _joint_values(robot, values, start, fields, "robot_state.joint_state")
     return Scene(
-        name=str(data.get("name") or path.stem),
+        name=fields.text(data.get("name"), "name") or path.stem,
         robot=robot,
         robot_name=robot_name,
         start=start,

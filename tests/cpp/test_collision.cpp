@@ -159,3 +159,22 @@ TEST(CollisionModel, RejectsDuplicateIdsAndBadShapes) {
   EXPECT_THROW(model.inCollision(Eigen::VectorXd::Zero(3)), InvalidInput);
   EXPECT_THROW(model.objectIndex("nope"), InvalidInput);
 }
+
+TEST(CollisionModel, RejectsPosesThatAreNotRigidOrFar) {
+  Primitive box{Shape::box(1, 1, 1), Eigen::Isometry3d::Identity()};
+  const Primitive sphere{Shape::sphere(1), Eigen::Isometry3d::Identity()};
+  box.pose.matrix().setConstant(NAN);  // aborted in an Eigen assertion inside FCL
+  EXPECT_THROW(primitiveSignedDistance(box, sphere), InvalidInput);
+  box.pose = Eigen::Isometry3d::Identity();
+  box.pose.linear() *= 0.0;
+  EXPECT_THROW(primitiveSignedDistance(box, sphere), InvalidInput);
+  box.pose = Eigen::Isometry3d::Identity();
+  box.shape = Shape::cylinder(1e300, 1e-300);  // gave a distance of -inf and NaN witness points
+  EXPECT_THROW(primitiveSignedDistance(box, sphere), InvalidInput);
+  WorldObject far{"far", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
+  far.pose.translation().x() = 2e4;
+  EXPECT_THROW(CollisionModel(test::slider(), {far}), InvalidInput);
+  const CollisionModel model(test::slider(), {});
+  EXPECT_THROW(model.signedDistancesBatch(Eigen::MatrixXd(0, 1), NAN), InvalidInput);
+  EXPECT_THROW(model.motionBound(Eigen::VectorXd::Constant(1, NAN)), InvalidInput);
+}

@@ -65,4 +65,14 @@ TEST(InverseKinematics, RejectsBadArguments) {
   target.translation().x() = NAN;
   EXPECT_THROW(solveIk(*robot, robot->group("arm"), 1, target, robot->defaultConfiguration()), InvalidInput);
   EXPECT_THROW(solveIk(*robot, {}, 1, Eigen::Isometry3d::Identity(), robot->defaultConfiguration()), InvalidInput);
+  EXPECT_THROW(solveIk(*robot, robot->group("arm"), -1, Eigen::Isometry3d::Identity(), robot->defaultConfiguration()),
+               InvalidInput);
+  Eigen::Isometry3d scaled = Eigen::Isometry3d::Identity();
+  scaled.linear() *= 2.0;
+  EXPECT_THROW(solveIk(*robot, robot->group("arm"), 1, scaled, robot->defaultConfiguration()), InvalidInput);
+  IkOptions options;
+  options.position_tolerance = NAN;  // was accepted: no attempt could ever converge
+  EXPECT_THROW(
+      solveIk(*robot, robot->group("arm"), 1, Eigen::Isometry3d::Identity(), robot->defaultConfiguration(), options),
+      InvalidInput);
 }

@@ -4,6 +4,7 @@
 #include <kdl/treejnttojacsolver.hpp>
 
 #include "support.hpp"
+#include "vgc/errors.hpp"
 #include "vgc/kinematics.hpp"
 
 using namespace vgc;
@@ -71,4 +72,12 @@ TEST(Kinematics, JacobianMatchesFiniteDifferences) {
       }
     }
   }
+}
+
+TEST(Kinematics, BadLinkOrPointRaises) {
+  const auto robot = test::fetch();
+  const Eigen::VectorXd q = robot->defaultConfiguration();
+  EXPECT_THROW(linkPose(*robot, q, -1), InvalidInput);  // std::out_of_range (a bare IndexError in Python)
+  EXPECT_THROW(jacobian(*robot, q, 999), InvalidInput);
+  EXPECT_THROW(jacobian(*robot, q, 1, Eigen::Vector3d(0, 0, NAN)), InvalidInput);  // maxCoeff skipped the NaN
 }

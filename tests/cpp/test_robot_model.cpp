@@ -84,3 +84,27 @@ TEST(RobotModel, UrdfWithoutSrdfGetsOneGroupOfAllJoints) {
   EXPECT_THROW(robot.checkConfiguration(Eigen::VectorXd::Constant(1, NAN)), InvalidInput);
   EXPECT_THROW(robot.checkConfiguration(Eigen::VectorXd::Zero(2)), InvalidInput);
 }
+
+TEST(RobotModel, HostileInputRaisesInsteadOfCrashing) {
+  const auto robot = test::fetch();
+  EXPECT_THROW(robot->chain(1000000), InvalidInput);                   // read past the end (segfault)
+  EXPECT_THROW(robot->withinLimits(Eigen::VectorXd()), InvalidInput);  // read an empty vector (segfault)
+  EXPECT_FALSE(robot->withinLimits(Eigen::VectorXd::Constant(robot->dof(), NAN)));
+  EXPECT_FALSE(robot->withinLimits(Eigen::VectorXd::Constant(robot->dof(), INFINITY)));  // continuous joints too
+  EXPECT_THROW(robot->isCollisionAllowed(-1, 0), InvalidInput);
+  EXPECT_THROW(robot->checkConfiguration(Eigen::VectorXd::Constant(robot->dof(), 1e300)), InvalidInput);
+  // A chain of links deeper than the stack allowed (addLink recursed) and quadratic cycle checks.
+  std::string chain = "<robot name='c'>";
+  for (int i = 0; i <= RobotModel::kMaxLinks; ++i) chain += "<link name='l" + std::to_string(i) + "'/>";
+  for (int i = 0; i < RobotModel::kMaxLinks; ++i) {
+    chain += "<joint name='j" + std::to_string(i) + "' type='fixed'><parent link='l" + std::to_string(i) +
+             "'/><child link='l" + std::to_string(i + 1) + "'/></joint>";
+  }
+  expectInvalid(chain + "</robot>", "link");
+  // urdfdom leaves out a collision element it cannot read, reporting it only on the console.
+  expectInvalid(twoLinkUrdf("",
+                            "<collision><origin rpy='0 inf 0'/><geometry><sphere radius='1'/></geometry>"
+                            "</collision>"),
+                "link b");
+  expectInvalid(twoLinkUrdf("<origin xyz='1e300 0 0'/>"), "joint j origin");
+}

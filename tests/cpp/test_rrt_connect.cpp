@@ -51,3 +51,24 @@ TEST(RrtConnect, InvalidGoalsAndStartsAreReported) {
   EXPECT_THROW(planRrtConnect(blocked, joints, start, {}), InvalidInput);
   EXPECT_THROW(planRrtConnect(blocked, joints, start, {Eigen::VectorXd::Zero(3)}), InvalidInput);
 }
+
+TEST(RrtConnect, OutOfRangeOptionsNameTheField) {
+  const auto robot = test::fetch();
+  const CollisionModel model(robot, {});
+  const auto& joints = robot->group("arm");
+  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
+  auto rejected = [&](auto change) {
+    RrtConnectOptions options;
+    change(options);
+    try {
+      planRrtConnect(model, joints, start, {test::groupOf(start, joints)}, options);
+    } catch (const InvalidInput& error) {
+      return error.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(rejected([](auto& o) { o.time_limit = INFINITY; }), "time_limit");
+  EXPECT_EQ(rejected([](auto& o) { o.waypoints = 1 << 30; }), "waypoints");
+  EXPECT_EQ(rejected([](auto& o) { o.resolution = 1e-12; }), "resolution");  // 1e12 checks per motion
+  EXPECT_EQ(rejected([](auto& o) { o.range = NAN; }), "range");
+}

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "support.hpp"
+#include "vgc/errors.hpp"
 #include "vgc/kinematics.hpp"
 #include "vgc/trajectory_check.hpp"
 
@@ -29,6 +30,26 @@ TEST(TrajectoryCheck, LimitsAreChecked) {
   const TrajectoryCheck check = checkTrajectory(model, trajectory);
   EXPECT_FALSE(check.valid);
   EXPECT_NE(check.reason.find("limits"), std::string::npos);
+}
+
+TEST(TrajectoryCheck, OutOfRangeOptionsRaise) {
+  const CollisionModel model(test::slider(), {});
+  const Eigen::MatrixXd trajectory = Eigen::MatrixXd::Zero(2, 1);
+  auto rejects = [&](auto change, const std::string& field) {
+    TrajectoryCheckOptions options;
+    change(options);
+    try {
+      checkTrajectory(model, trajectory, options);
+      ADD_FAILURE() << "accepted a bad " << field;
+    } catch (const InvalidInput& error) {
+      EXPECT_EQ(error.field(), field);
+    }
+  };
+  rejects([](auto& o) { o.min_clearance = NAN; }, "min_clearance");  // every trajectory passed
+  rejects([](auto& o) { o.min_clearance = -1.0; }, "min_clearance");
+  rejects([](auto& o) { o.query_cutoff = 0.0; }, "query_cutoff");
+  rejects([](auto& o) { o.limit_tolerance = INFINITY; }, "limit_tolerance");
+  rejects([](auto& o) { o.max_queries_per_segment = 0; }, "max_queries_per_segment");
 }
 
 TEST(TrajectoryCheck, MotionBoundHoldsForFetch) {

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "../../cpp/src/trajopt_nlp.hpp"
+#include "../../cpp/src/trajopt_sqp.hpp"
 #include "support.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/trajectory_check.hpp"
@@ -39,103 +39,148 @@ TEST(TrajectoryCost, SumsSquaredDifferences) {
   EXPECT_DOUBLE_EQ(trajectoryCost(q, weights), 2.0);
 }
 
-TEST(TrajOptNlp, DerivativesMatchFiniteDifferences) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, boxScene());
-  const auto& joints = robot->group("arm_with_torso");
-  const int n = 6, m = static_cast<int>(joints.size());
+namespace {
+
+/// A short trajectory near the table and block (every sample at least 1 mm clear, so signed
+/// distances are differentiable), with a pose goal beside the gripper's start pose.
+struct NearObstacles {
+  std::shared_ptr<const RobotModel> robot = test::fetch();
+  CollisionModel model{robot, boxScene()};
+  std::vector<int> joints = robot->group("arm_with_torso");
+  int n = 6, m = static_cast<int>(joints.size());
   Eigen::VectorXd start = robot->namedConfiguration("ready");
-  Eigen::Isometry3d target = linkPose(*robot, start, robot->linkIndex("gripper_link"));
-  target.translation() += Eigen::Vector3d(0.05, 0.1, -0.05);
-  const TrajOptGoal goal = TrajOptGoal::poseGoal(robot->linkIndex("gripper_link"), target);
+  TrajOptGoal goal;
   TrajOptOptions options;
-  options.activation_margin = 0.3;  // penalise many pairs, so the test sees them
-  options.safety_distance = 0.1;
-  detail::Problem problem{model, joints, start, goal, options, n, m, detail::costMatrix(n, options.weights), {}};
   std::vector<detail::Sample> samples;
-  for (int k = 1; k < n; ++k) samples.push_back({k, k, 0.0});
-  for (int k = 0; k + 1 < n; ++k) samples.push_back({k, k + 1, 0.5});
-  // A perturbed trajectory that comes within d_safe of obstacles without penetrating them: the
-  // penalty is differentiable there (in penetration the depth's derivative is the contact normal's).
-  std::mt19937_64 generator(3);
-  std::normal_distribution<double> noise(0.0, 0.2);
-  Eigen::MatrixXd initial(n, m);
-  for (bool separated = false; !separated;) {
-    for (int k = 0; k < n; ++k) {
-      for (int j = 0; j < m; ++j) initial(k, j) = start[joints[j]] + (k > 0 ? noise(generator) : 0.0);
+  Eigen::MatrixXd q;
+
+  NearObstacles() {
+    Eigen::Isometry3d target = linkPose(*robot, start, robot->linkIndex("gripper_link"));
+    target.translation() += Eigen::Vector3d(0.05, 0.1, -0.05);
+    goal = TrajOptGoal::poseGoal(robot->linkIndex("gripper_link"), target);
+    options.activation_margin = 0.3;  // linearise many pairs, so the test sees them
+    options.safety_distance = 0.1;
+    for (int k = 1; k < n; ++k) samples.push_back({k, k, 0.0});
+    for (int k = 0; k + 1 < n; ++k) samples.push_back({k, k + 1, 0.5});
+    std::mt19937_64 generator(3);
+    std::normal_distribution<double> noise(0.0, 0.2);
+    q.resize(n, m);
+    const detail::Problem p = problem();
+    for (bool separated = false; !separated;) {
+      for (int k = 0; k < n; ++k) {
+        for (int j = 0; j < m; ++j) q(k, j) = start[joints[j]] + (k > 0 ? noise(generator) : 0.0);
+      }
+      separated = true;
+      for (const auto& sample : samples) separated &= model.minimumDistance(p.configuration(q, sample), 1.0) > 1e-3;
     }
-    separated = true;
-    for (const auto& sample : samples)
-      separated &= model.minimumDistance(problem.configuration(initial, sample), 1.0) > 1e-3;
   }
-  Ipopt::SmartPtr<detail::TrajOptNlp> nlp = new detail::TrajOptNlp(problem, samples, initial, 1e3);
-  Ipopt::Index nx, ng, nnz_jac, nnz_h;
-  Ipopt::TNLP::IndexStyleEnum style;
-  nlp->get_nlp_info(nx, ng, nnz_jac, nnz_h, style);
-  std::vector<double> x(nx), gradient(nx), g(ng), g_plus(ng), g_minus(ng), jac(nnz_jac);
-  std::vector<Ipopt::Index> rows(nnz_jac), cols(nnz_jac);
-  nlp->get_starting_point(nx, true, x.data(), false, nullptr, nullptr, ng, false, nullptr);
-  nlp->eval_grad_f(nx, x.data(), true, gradient.data());
-  nlp->eval_jac_g(nx, x.data(), true, ng, nnz_jac, rows.data(), cols.data(), nullptr);
-  nlp->eval_jac_g(nx, x.data(), false, ng, nnz_jac, nullptr, nullptr, jac.data());
-  Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(ng, nx);
-  for (Ipopt::Index i = 0; i < nnz_jac; ++i) analytic(rows[i], cols[i]) += jac[i];
+  detail::Problem problem() const {
+    return {model, joints, start, goal, options, n, m, detail::costMatrix(n, options.weights), {}};
+  }
+};
+
+}  // namespace
+
+TEST(TrajOptSqp, GoalRowsMatchFiniteDifferences) {
+  const NearObstacles setup;
+  const detail::Problem problem = setup.problem();
+  const detail::GoalRows rows = detail::goalRows(problem, setup.q, true);
+  ASSERT_EQ(rows.error.size(), 6);
   const double h = 1e-6;
-  int penalised = 0;
-  for (Ipopt::Index i = 0; i < nx; ++i) {
-    std::vector<double> plus = x, minus = x;
-    plus[i] += h;
-    minus[i] -= h;
-    double f_plus, f_minus;
-    nlp->eval_f(nx, plus.data(), true, f_plus);
-    nlp->eval_f(nx, minus.data(), true, f_minus);
-    EXPECT_NEAR(gradient[i], (f_plus - f_minus) / (2 * h), 1e-3 * std::max(1.0, std::abs(gradient[i]))) << "x " << i;
-    nlp->eval_g(nx, plus.data(), true, ng, g_plus.data());
-    nlp->eval_g(nx, minus.data(), true, ng, g_minus.data());
-    for (Ipopt::Index r = 0; r < ng; ++r) {
-      EXPECT_NEAR(analytic(r, i), (g_plus[r] - g_minus[r]) / (2 * h), 1e-5) << "row " << r << " x " << i;
-    }
+  for (int j = 0; j < setup.m; ++j) {
+    Eigen::MatrixXd plus = setup.q, minus = setup.q;
+    plus(setup.n - 1, j) += h;
+    minus(setup.n - 1, j) -= h;
+    const Eigen::VectorXd numeric =
+        (detail::goalRows(problem, plus, false).error - detail::goalRows(problem, minus, false).error) / (2 * h);
+    EXPECT_LT((rows.jacobian.col(j) - numeric).norm(), 1e-6) << "joint " << j;
   }
-  double f;
-  nlp->eval_f(nx, x.data(), true, f);
-  penalised = f > (initial.transpose() * problem.cost_matrix * initial).trace() + 1e-9;
-  EXPECT_TRUE(penalised) << "the test trajectory should violate d_safe somewhere";
 }
 
-TEST(TrajOptNlp, HessianIsTheCostsExactlyAwayFromObstacles) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, {});
-  const auto& joints = robot->group("arm");
-  const int n = 7, m = static_cast<int>(joints.size());
-  const Eigen::VectorXd start = robot->namedConfiguration("ready");
-  const TrajOptGoal goal = TrajOptGoal::jointGoal(test::groupOf(start, joints));
-  TrajOptOptions options;
-  detail::Problem problem{model, joints, start, goal, options, n, m, detail::costMatrix(n, options.weights), {}};
-  const std::vector<detail::Sample> samples;  // no collision terms: the Hessian is the cost's
-  Eigen::MatrixXd initial = test::groupOf(start, joints).transpose().replicate(n, 1);
-  Ipopt::SmartPtr<detail::TrajOptNlp> nlp = new detail::TrajOptNlp(problem, samples, initial, 1.0);
+TEST(TrajOptSqp, CollisionRowsPredictTheSignedDistances) {
+  const NearObstacles setup;
+  const detail::Problem problem = setup.problem();
+  const detail::Linearisation linearisation = detail::linearise(problem, setup.samples, setup.q);
+  ASSERT_GT(linearisation.collisions.size(), 10u);
+  // A small step dq: each row's value - g . (wa dq_a + wb dq_b) must match the shortfall the
+  // collision model measures for the same pair after the step, to second order.
+  std::mt19937_64 generator(5);
+  std::normal_distribution<double> noise(0.0, 1e-4);
+  Eigen::MatrixXd step(setup.n, setup.m);
+  for (int k = 0; k < setup.n; ++k) {
+    for (int j = 0; j < setup.m; ++j) step(k, j) = k > 0 ? noise(generator) : 0.0;
+  }
+  const Eigen::MatrixXd moved = setup.q + step;
+  for (const auto& row : linearisation.collisions) {
+    const auto [wa, wb] = detail::sampleWeights(row.sample);
+    const double predicted =
+        row.value - row.gradient.dot(wa * step.row(row.sample.a).transpose() + wb * step.row(row.sample.b).transpose());
+    const auto after = setup.model.signedDistances(problem.configuration(moved, row.sample), 1.0, false);
+    const auto found = std::find_if(after.begin(), after.end(), [&](const SignedDistance& d) {
+      return std::abs(problem.requiredClearance(d) - d.distance - predicted) < 1e-6;
+    });
+    EXPECT_NE(found, after.end()) << "no pair after the step has the predicted shortfall " << predicted;
+  }
+}
+
+TEST(TrajOptSqp, SubproblemIsTheLinearisedPenaltyModel) {
+  const NearObstacles setup;
+  const detail::Problem problem = setup.problem();
+  const detail::Linearisation linearisation = detail::linearise(problem, setup.samples, setup.q);
+  const double penalty = 7.0, trust = 0.05;
+  Ipopt::SmartPtr<detail::ConvexSubproblem> qp =
+      new detail::ConvexSubproblem(problem, linearisation, setup.q, penalty, trust);
   Ipopt::Index nx, ng, nnz_jac, nnz_h;
   Ipopt::TNLP::IndexStyleEnum style;
-  nlp->get_nlp_info(nx, ng, nnz_jac, nnz_h, style);
-  std::vector<double> x(nx), values(nnz_h);
-  std::vector<Ipopt::Index> rows(nnz_h), cols(nnz_h);
-  nlp->get_starting_point(nx, true, x.data(), false, nullptr, nullptr, ng, false, nullptr);
-  nlp->eval_h(nx, x.data(), true, 1.0, ng, nullptr, false, nnz_h, rows.data(), cols.data(), nullptr);
-  nlp->eval_h(nx, x.data(), true, 1.0, ng, nullptr, false, nnz_h, nullptr, nullptr, values.data());
+  qp->get_nlp_info(nx, ng, nnz_jac, nnz_h, style);
+  std::vector<double> x(nx), x_l(nx), x_u(nx), g_l(ng), g_u(ng), g(ng), jac(nnz_jac), hess(nnz_h);
+  std::vector<Ipopt::Index> rows(nnz_jac), cols(nnz_jac), h_rows(nnz_h), h_cols(nnz_h);
+  qp->get_bounds_info(nx, x_l.data(), x_u.data(), ng, g_l.data(), g_u.data());
+  qp->get_starting_point(nx, true, x.data(), false, nullptr, nullptr, ng, false, nullptr);
+  // The trust region bounds every waypoint variable around the linearisation point.
+  const int waypoint_variables = (setup.n - 1) * setup.m;
+  for (int i = 0; i < waypoint_variables; ++i) {
+    const double centre = setup.q(1 + i / setup.m, i % setup.m);
+    EXPECT_GE(x_l[i], centre - trust - 1e-12);
+    EXPECT_LE(x_u[i], centre + trust + 1e-12);
+  }
+  // Minimising each slack subject to its rows gives max(0, linearised violation): at the
+  // linearisation point, the model's value is the cost plus the penalty on today's violations.
+  qp->eval_g(nx, x.data(), true, ng, g.data());
+  qp->eval_jac_g(nx, x.data(), true, ng, nnz_jac, rows.data(), cols.data(), nullptr);
+  qp->eval_jac_g(nx, x.data(), false, ng, nnz_jac, nullptr, nullptr, jac.data());
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(ng, nx);
+  for (Ipopt::Index i = 0; i < nnz_jac; ++i) a(rows[i], cols[i]) += jac[i];
+  double model_value = (setup.q.transpose() * problem.cost_matrix * setup.q).trace();
+  for (int slack = waypoint_variables; slack < nx; ++slack) {
+    double smallest = 0.0;  // the least slack every row it appears in allows
+    for (Ipopt::Index r = 0; r < ng; ++r) {
+      if (a(r, slack) != 0.0) smallest = std::max(smallest, (g[r] + x[slack] * 1.0 - g_u[r]));
+    }
+    model_value += penalty * smallest;
+  }
+  const detail::Violation violation = detail::violation(problem, setup.samples, setup.q);
+  EXPECT_NEAR(model_value, detail::merit(problem, setup.q, violation, penalty), 1e-9);
+  // The rows are linear in x, and the Hessian is the cost's constant one.
+  qp->eval_h(nx, x.data(), true, 1.0, ng, nullptr, false, nnz_h, h_rows.data(), h_cols.data(), nullptr);
+  qp->eval_h(nx, x.data(), true, 1.0, ng, nullptr, false, nnz_h, nullptr, nullptr, hess.data());
   Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(nx, nx);
   for (Ipopt::Index i = 0; i < nnz_h; ++i) {
-    hessian(rows[i], cols[i]) += values[i];
-    if (rows[i] != cols[i]) hessian(cols[i], rows[i]) += values[i];
+    hessian(h_rows[i], h_cols[i]) += hess[i];
+    if (h_rows[i] != h_cols[i]) hessian(h_cols[i], h_rows[i]) += hess[i];
   }
   const double h = 1e-5;
-  std::vector<double> g_plus(nx), g_minus(nx);
+  std::vector<double> g_plus(ng), g_minus(ng), grad_plus(nx), grad_minus(nx);
   for (Ipopt::Index i = 0; i < nx; ++i) {
     std::vector<double> plus = x, minus = x;
     plus[i] += h;
     minus[i] -= h;
-    nlp->eval_grad_f(nx, plus.data(), true, g_plus.data());
-    nlp->eval_grad_f(nx, minus.data(), true, g_minus.data());
-    for (Ipopt::Index r = 0; r < nx; ++r) EXPECT_NEAR(hessian(r, i), (g_plus[r] - g_minus[r]) / (2 * h), 1e-6);
+    qp->eval_g(nx, plus.data(), true, ng, g_plus.data());
+    qp->eval_g(nx, minus.data(), true, ng, g_minus.data());
+    for (Ipopt::Index r = 0; r < ng; ++r) EXPECT_NEAR(a(r, i), (g_plus[r] - g_minus[r]) / (2 * h), 1e-7);
+    qp->eval_grad_f(nx, plus.data(), true, grad_plus.data());
+    qp->eval_grad_f(nx, minus.data(), true, grad_minus.data());
+    for (Ipopt::Index r = 0; r < nx; ++r) EXPECT_NEAR(hessian(r, i), (grad_plus[r] - grad_minus[r]) / (2 * h), 1e-6);
   }
 }
 
@@ -197,4 +242,46 @@ TEST(TrajOpt, RejectsBadInput) {
                             Eigen::MatrixXd(), 1e-3, 10),
                InvalidInput);
   EXPECT_THROW(solveTrajOpt(model, {0}, start, goal, Eigen::MatrixXd::Zero(3, 1), 1e-3, 10), InvalidInput);
+}
+
+TEST(TrajOpt, PoseGoalInsideAnObstacleFailsBeforeOptimising) {
+  // The gripper's pose is the goal itself, so a goal that puts it inside the block is ruled out
+  // without a single SQP step, whatever the arm could do.
+  const auto robot = test::fetch();
+  WorldObject block{"block", Shape::box(0.2, 0.2, 0.2), Eigen::Isometry3d::Identity()};
+  block.pose.translation() = Eigen::Vector3d(0.7, -0.5, 0.6);
+  const CollisionModel model(robot, {block});
+  Eigen::Isometry3d target = block.pose;
+  const TrajOptResult result =
+      solveTrajOpt(model, robot->group("arm_with_torso"), robot->namedConfiguration("ready"),
+                   TrajOptGoal::poseGoal(robot->linkIndex("gripper_link"), target), Eigen::MatrixXd(), 1e-3, 10);
+  EXPECT_FALSE(result.success);
+  EXPECT_EQ(result.status, "invalid_goal");
+  EXPECT_EQ(result.iterations, 0);
+  EXPECT_NE(result.message.find("block"), std::string::npos) << result.message;
+}
+
+TEST(TrajOpt, OutOfRangeOptionsNameTheField) {
+  const CollisionModel model(test::slider(), {});
+  const auto goal = TrajOptGoal::jointGoal(Eigen::VectorXd::Constant(1, 0.5));
+  auto rejected = [&](auto change, int waypoints = 5) {
+    TrajOptOptions options;
+    options.time_limit = 1.0;
+    change(options);
+    try {
+      solveTrajOpt(model, {0}, Eigen::VectorXd::Zero(1), goal, Eigen::MatrixXd(), 1e-3, waypoints, options);
+    } catch (const InvalidInput& error) {
+      return error.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(rejected([](auto& o) { o.weights.jerk = 1e300; }), "weights.jerk");  // crashed Ipopt
+  EXPECT_EQ(rejected([](auto& o) { o.weights.velocity = NAN; }), "weights.velocity");
+  EXPECT_EQ(rejected([](auto& o) { o.interpolation_steps = 100; }), "interpolation_steps");  // crashed Ipopt
+  EXPECT_EQ(rejected([](auto& o) { o.time_limit = INFINITY; }), "time_limit");
+  EXPECT_EQ(rejected([](auto& o) { o.print_level = 14; }), "print_level");
+  EXPECT_EQ(rejected([](auto&) {}, kMaxTrajOptWaypoints + 1), "waypoints");
+  EXPECT_THROW(trajectoryCost(Eigen::MatrixXd::Constant(3, 1, 1e300)), InvalidInput);
+  // A long trajectory's cost needs no waypoints x waypoints matrix.
+  EXPECT_NEAR(trajectoryCost(Eigen::VectorXd::LinSpaced(200000, 0.0, 1.0)), 1.0 / 199999, 1e-15);
 }

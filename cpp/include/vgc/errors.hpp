@@ -2,6 +2,7 @@
 /// @file errors.hpp
 /// @brief The exception types of vgc: every bad input names where it came from and which field.
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -25,5 +26,12 @@ class InvalidInput : public std::invalid_argument {
   std::string source_;
   std::string field_;
 };
+
+/// @brief A number as error messages print it: shortest form, e.g. "0.1", "1e+300", "nan".
+inline std::string numberText(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
 
 }  // namespace vgc

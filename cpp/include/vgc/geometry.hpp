@@ -7,6 +7,10 @@
 
 namespace vgc {
 
+/// @brief The largest size, coordinate or joint value (m or rad) vgc accepts: FCL's distances lose
+/// their precision far beyond it, and overflow to inf or NaN for huge values.
+constexpr double kMaxExtent = 1e4;
+
 /// @brief The primitive shape kinds vgc collides.
 enum class ShapeType { Box, Sphere, Cylinder, Capsule };
 
@@ -28,12 +32,16 @@ struct Shape {
 
   /// @brief Radius of the smallest sphere about the shape's origin that holds it.
   double boundingRadius() const;
-  /// @brief Throws InvalidInput (naming `source` and `field`) unless all sizes are finite and positive.
+  /// @brief Throws InvalidInput (naming `source` and `field`) unless all sizes are positive and at most kMaxExtent.
   void validate(const std::string& source, const std::string& field) const;
 };
 
 /// @brief The lower-case name of a shape type ("box", "sphere", "cylinder", "capsule").
 std::string shapeTypeName(ShapeType type);
+
+/// @brief Throws InvalidInput (naming `source` and `field`) unless `pose` is a rigid transform (rotation
+/// orthonormal to 1e-6, bottom row 0 0 0 1) whose translation is within kMaxExtent of the origin.
+void validatePose(const Eigen::Isometry3d& pose, const std::string& source, const std::string& field);
 
 /// @brief A shape placed in a frame (a link frame or the robot base frame).
 struct Primitive {

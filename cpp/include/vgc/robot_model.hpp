@@ -42,6 +42,9 @@ struct Link {
 /// A configuration is a vector over all movable joints, in `joints()` order.
 class RobotModel {
  public:
+  /// @brief The most links a robot may have; larger descriptions are rejected (each link keeps its joint chain).
+  static constexpr int kMaxLinks = 1000;
+
   /// @brief Reads a robot from URDF text and optional SRDF text; `source` names them in errors.
   static RobotModel fromUrdf(const std::string& urdf, const std::string& srdf = {}, const std::string& source = "urdf");
   /// @brief Reads a robot from a URDF file and an optional SRDF file.
@@ -80,10 +83,15 @@ class RobotModel {
   Eigen::VectorXd lowerLimits() const;
   /// @brief Joint upper limits in configuration order.
   Eigen::VectorXd upperLimits() const;
-  /// @brief True when every joint lies within its limits (within `tolerance`).
+  /// @brief True when every joint lies within its limits (within `tolerance`); false for NaN or infinite values.
+  /// Throws InvalidInput unless q has dof() entries.
   bool withinLimits(const Eigen::VectorXd& q, double tolerance = 0.0) const;
-  /// @brief Throws InvalidInput naming `source` unless q has dof() finite entries.
+  /// @brief Throws InvalidInput naming `source` unless q has dof() finite entries of at most kMaxExtent.
   void checkConfiguration(const Eigen::VectorXd& q, const std::string& source = "q") const;
+  /// @brief checkConfiguration for each row of `trajectory` (waypoints x dof); errors name the row.
+  void checkConfigurations(const Eigen::MatrixXd& trajectory, const std::string& source) const;
+  /// @brief Throws InvalidInput naming `source` and `field` unless `link` is a link index.
+  void checkLink(int link, const std::string& source, const std::string& field = "link") const;
 
   /// @brief Throws InvalidInput naming `source` unless `joints` is a non-empty list of distinct joint indices.
   void checkJoints(const std::vector<int>& joints, const std::string& source) const;
@@ -92,8 +100,8 @@ class RobotModel {
   bool isCollisionAllowed(int link_a, int link_b) const;
   /// @brief Every allowed pair (lower index first).
   const std::set<std::pair<int, int>>& allowedCollisions() const { return allowed_; }
-  /// @brief Joint indices that move `link`, root first.
-  const std::vector<int>& chain(int link) const { return chains_[link]; }
+  /// @brief Joint indices that move `link`, root first; throws InvalidInput for an unknown index.
+  const std::vector<int>& chain(int link) const;
 
  private:
   std::string name_;

@@ -11,13 +11,16 @@
 
 namespace vgc {
 
-/// @brief Options of planRrtConnect.
+/// @brief The most waypoints planRrtConnect resamples a path to.
+constexpr int kMaxRrtWaypoints = 10000;
+
+/// @brief Options of planRrtConnect; out-of-range values throw InvalidInput naming the field.
 struct RrtConnectOptions {
-  double time_limit = 1.0;    ///< Planning budget (s).
+  double time_limit = 1.0;    ///< Planning budget (s), at most 1e6.
   double range = 0.0;         ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
-  double resolution = 0.005;  ///< Motion-check step while planning, as a fraction of the space's extent.
+  double resolution = 0.005;  ///< Motion-check step while planning, as a fraction of the space's extent (>= 1e-4).
   bool simplify = true;       ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
-  int waypoints = 30;         ///< Resample the path to at least this many waypoints (original vertices kept).
+  int waypoints = 30;         ///< Resample the path to at least this many waypoints (2 to kMaxRrtWaypoints).
   std::uint32_t seed = 0;     ///< Seeds the sampler, nearest-neighbour and simplifier generators.
 };
 

@@ -1,8 +1,9 @@
 #pragma once
 /// @file trajopt.hpp
-/// @brief A TrajOpt-style trajectory optimiser on Ipopt: smooth, collision-free, reaching a goal.
+/// @brief TrajOpt's sequential convex optimisation (QPs solved by Ipopt): smooth, collision-free, reaching a goal.
 
 #include <Eigen/Geometry>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,32 +35,40 @@ struct TrajOptGoal {
   static TrajOptGoal poseGoal(int link, const Eigen::Isometry3d& pose);
 };
 
-/// @brief Options of solveTrajOpt.
+/// @brief The most waypoints solveTrajOpt optimises.
+constexpr int kMaxTrajOptWaypoints = 1000;
+
+/// @brief Options of solveTrajOpt; out-of-range values throw InvalidInput naming the field.
 struct TrajOptOptions {
-  CostWeights weights;                  ///< Cost weights (the reported cost always uses 1, 1, 1).
-  double safety_distance = 0.01;        ///< d_safe: every pair keeps at least this signed distance (m).
-  double activation_margin = 0.05;      ///< Distances are computed up to d_safe plus this (m).
-  int interpolation_steps = 2;          ///< Collision constraints at this many points between waypoints.
-  double position_tolerance = 1e-3;     ///< Pose goal: allowed position error (m).
-  double orientation_tolerance = 1e-2;  ///< Pose goal: allowed rotation error (rad, per axis of the log map).
-  double penalty = 1e4;                 ///< rho: cost per squared metre a pair falls short of d_safe.
-  double penalty_growth = 10.0;         ///< Factor on rho between solves while a pair falls short by more than mu.
-  double max_joint_step = 0.3;          ///< Largest joint change between waypoints (rad or m); 0 = none.
-  int max_iterations = 300;             ///< Ipopt iterations per solve.
-  int max_refinements = 4;              ///< Re-solves with a stiffer penalty or denser samples.
-  double time_limit = 10.0;             ///< Wall-clock budget of the whole call (s).
-  int print_level = 0;                  ///< Ipopt's print level (0 = silent).
+  CostWeights weights;                           ///< Cost weights (the reported cost always uses 1, 1, 1).
+  double safety_distance = 0.01;                 ///< d_safe: every pair keeps at least this signed distance (m).
+  std::map<int, double> object_safety_distance;  ///< d_safe per world object index (e.g. a grasp target).
+  double activation_margin = 0.05;               ///< Distances are computed up to d_safe plus this (m).
+  int interpolation_steps = 2;                   ///< Collision constraints at this many points between waypoints.
+  double position_tolerance = 1e-3;              ///< Pose goal: allowed position error (m).
+  double orientation_tolerance = 1e-2;           ///< Pose goal: allowed rotation error (rad, per axis of the log map).
+  double penalty = 10.0;                         ///< Initial l1 penalty per metre (or radian) of violation.
+  double penalty_growth = 10.0;                  ///< Factor on the penalty while a violation exceeds the tolerance.
+  int max_penalty_increases = 4;                 ///< Penalty increases before giving up.
+  double trust_region = 0.2;                     ///< Initial trust region: largest change of a joint per SQP step.
+  double min_improvement = 0.005;                ///< SQP converged: a step promises less than this share of the merit.
+  bool stop_at_tolerance = false;  ///< Stop once every violation is within the tolerance (no cost polish).
+  double max_joint_step = 0.0;     ///< Largest joint change between waypoints (rad or m); 0 = none.
+  int max_iterations = 100;        ///< SQP iterations (convexifications) over the whole call.
+  int max_refinements = 3;         ///< Rounds with denser collision samples where the dense check fails.
+  double time_limit = 10.0;        ///< Wall-clock budget of the whole call (s).
+  int print_level = 0;             ///< 0 silent; 1 one line per SQP step (stderr); more: Ipopt's level + 1.
 };
 
 /// @brief What solveTrajOpt found. Violations are maxima over the whole trajectory.
 struct TrajOptResult {
   bool success = false;                 ///< Violations within the tolerance and the dense check passed.
-  std::string status;                   ///< Ipopt's final status, or why the call stopped.
+  std::string status;                   ///< converged, max_iterations, time_limit, or why the call stopped.
   std::string message;                  ///< Why it failed (empty on success).
   Eigen::MatrixXd trajectory;           ///< N x joints, group order; row 0 is the start.
   double cost = 0.0;                    ///< trajectoryCost with unit weights.
-  int iterations = 0;                   ///< Ipopt iterations over all solves.
-  int solves = 0;                       ///< Ipopt solves (1 + refinements).
+  int iterations = 0;                   ///< SQP iterations (each linearises the constraints once).
+  int solves = 0;                       ///< Convex subproblems solved (Ipopt QP solves).
   double solve_time = 0.0;              ///< Wall-clock time (s).
   double collision_violation = 0.0;     ///< max(0, d_safe - signed distance) at the sampled points (m).
   double goal_position_error = 0.0;     ///< Pose goal: final position error (m); joint goal: max joint error.
