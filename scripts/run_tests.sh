@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Installs everything (Debian packages, the vgc package with its test extras) and runs all
+# Installs everything (Debian packages, the vgc package with its test, Dask and plot extras) and runs all
 # tests: the C++ tests with ctest, then the Python tests with pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 scripts/install_deps.sh
-python -m pip install --quiet ".[test]"
+python -m pip install --quiet ".[test,dask,plots]"
 
 cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build/cpp

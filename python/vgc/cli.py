@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from .errors import VgcError, invalid
+from .planner import METHODS, PlannerOptions, plan
 from .scene_io import builtin_scene_names, load_request, load_scene
 from .solvers import SOLVERS, joint_goal, solve
 
@@ -45,6 +46,76 @@ def _solve(args) -> int:
     return 0 if result.success else 1
 
 
+def _plan(args) -> int:
+    scene = load_scene(args.scene, args.request)
+    options = PlannerOptions(time_limit=args.time_limit, batch=args.batch, workers=args.workers).validate()
+    recording = None
+    if args.record:
+        from .recording import Recording  # rerun loads only when a recording is asked for
+
+        recording = Recording(args.record, scene)
+    try:
+        result = plan(scene, args.target, args.method, args.seed, options, recording)
+    finally:
+        if recording is not None:
+            recording.close()
+    record = result.to_json()
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(record, indent=2))
+    runs = result.details["trajopt_runs"]
+    if result.success:
+        grasp = result.details["grasp"]
+        angles = f"theta {grasp['theta']:.3f} rad, s {grasp['s']:+.3f} m" + (
+            f", alpha {grasp['alpha']:+.3f} rad" if grasp["face"] == "round" else ""
+        )
+        position = ", ".join(f"{v:.3f}" for v in grasp["pose"]["position"])
+        print(
+            f"{args.method} on {scene.name}: success, cost {result.cost:.4f}, {result.planning_time_s:.2f} s, "
+            f"{runs} TrajOpt runs; grasp of '{grasp['target']}': {grasp['face']}, {angles}, gripper at ({position})"
+        )
+    else:
+        print(
+            f"{args.method} on {scene.name}: failure ({result.status}: {result.message}), "
+            f"{result.planning_time_s:.2f} s, {runs} TrajOpt runs"
+        )
+    if args.record:
+        print(f"recording: {args.record} (open it with: rerun {args.record})")
+    return 0 if result.success else 1
+
+
+def _bench(args) -> int:
+    from .bench import make_trials, run_sweep, scene_set
+
+    if args.executor == "dask" and not args.scheduler:
+        raise invalid("bench", "scheduler", "--executor dask needs --scheduler ADDRESS")
+    scenes = [scene for spec in args.scenes for scene in scene_set(spec)]
+    trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed)
+    scheduler = args.scheduler if args.executor == "dask" else None
+    records = run_sweep(trials, Path(args.out), args.workers, scheduler, progress=not args.quiet)
+    keys = {t.key for t in trials}
+    finished = [r for r in records if (r["label"], r["method"], r["trial"]) in keys]
+    successes = sum(bool(r["success"]) for r in finished)
+    print(f"{len(finished)} trials in {args.out}, {successes} successes; summary: vgc report {args.out}")
+    return 0
+
+
+def _report(args) -> int:
+    from .report import write_report
+
+    path = write_report(Path(args.folder))
+    print(path.read_text())
+    return 0
+
+
+def _generate(args) -> int:
+    from .generate import generate_scenes
+
+    for path in generate_scenes(args.kind, args.count, args.seed, Path(args.out)):
+        print(path)
+    return 0
+
+
 def _scenes(args) -> int:
     for name in builtin_scene_names():
         print(name)
@@ -72,8 +143,43 @@ def parser() -> argparse.ArgumentParser:
     )
     solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     solve_command.set_defaults(run=_solve)
-    scenes = commands.add_parser("scenes", help="list the built-in scenes")
+    plan_command = commands.add_parser("plan", help="plan a grasp of a target and the trajectory to it")
+    plan_command.add_argument("--scene", required=True, help="a built-in scene, a vgc scene or a MoveIt PlanningScene")
+    plan_command.add_argument("--request", help="a MotionPlanRequest YAML giving the start state")
+    plan_command.add_argument("--target", help="the object to grasp (default: the scene's target)")
+    plan_command.add_argument("--method", choices=METHODS, default="ours")
+    plan_command.add_argument("--seed", type=int, default=0)
+    plan_command.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds")
+    plan_command.add_argument("--batch", type=int, default=1, help="grasps tried side by side per outer iteration")
+    plan_command.add_argument("--workers", type=int, default=1, help="processes running a batch's TrajOpt runs")
+    plan_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
+    plan_command.add_argument("--record", help="write a rerun recording (.rrd) of the whole plan here")
+    plan_command.set_defaults(run=_plan)
+    scenes = commands.add_parser("scenes", help="list the built-in scenes, or generate random ones")
     scenes.set_defaults(run=_scenes)
+    generate = scenes.add_subparsers(dest="scenes_command").add_parser(
+        "generate", help="randomised scenes, each checked to have a valid start and a plannable grasp"
+    )
+    generate.add_argument("--kind", choices=("table", "shelf"), required=True)
+    generate.add_argument("--count", type=int, default=10)
+    generate.add_argument("--seed", type=int, default=0)
+    generate.add_argument("--out", required=True, help="folder for the scene files")
+    generate.set_defaults(run=_generate)
+    bench = commands.add_parser("bench", help="trials over scenes x methods x seeds, resumable (docs/experiments.md)")
+    bench.add_argument("--scenes", nargs="+", default=["paper"], help="paper, scene names, files, folders, mbm:DIR[:N]")
+    bench.add_argument("--methods", nargs="+", default=list(METHODS))
+    bench.add_argument("--trials", type=int, default=300, help="seeded trials per scene and method")
+    bench.add_argument("--seed", type=int, default=0, help="trial i runs with seed SEED + i")
+    bench.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds per trial")
+    bench.add_argument("--workers", type=int, default=0, help="local processes (0: one per core)")
+    bench.add_argument("--executor", choices=("local", "dask"), default="local")
+    bench.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
+    bench.add_argument("--out", required=True, help="folder for trials.jsonl (rerun to resume)")
+    bench.add_argument("--quiet", action="store_true", help="no progress bar")
+    bench.set_defaults(run=_bench)
+    report = commands.add_parser("report", help="tables and plots from a bench folder")
+    report.add_argument("folder")
+    report.set_defaults(run=_report)
     return root
 
 

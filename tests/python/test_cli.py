@@ -32,3 +32,23 @@ def test_errors_exit_2_naming_file_and_field(tmp_path, capsys):
     assert main(["scene", "info", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(path) in err[0] and "objects[0].pose" in err[0]
+
+
+def test_plan_writes_the_result_and_a_recording(tmp_path, capsys):
+    out, rrd = tmp_path / "result.json", tmp_path / "plan.rrd"
+    code = main(["plan", "--scene", "cylinder_2", "--seed", "2", "--out", str(out), "--record", str(rrd)])
+    printed = capsys.readouterr().out
+    result = json.loads(out.read_text())
+    assert code == (0 if result["success"] else 1)
+    assert result["method"] == "ours" and result["scene"] == "cylinder_2" and result["seed"] == 2
+    if result["success"]:
+        grasp = result["grasp"]
+        assert grasp["target"] == "cylinder_target" and set(grasp["pose"]) == {"position", "quaternion_xyzw"}
+        assert f"cost {result['cost']:.4f}" in printed and "cylinder_target" in printed
+    assert rrd.stat().st_size > 0 and f"rerun {rrd}" in printed
+
+
+def test_plan_errors_exit_2(capsys):
+    assert main(["plan", "--scene", "cylinder_2", "--target", "nothing"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "target" in err[0] and "nothing" in err[0]

@@ -1,74 +1,11 @@
 """The shipped Fetch model against the reference description, parsed here independently."""
 
-import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from reference import origin_matrix, read_stl_vertices, reference_fk
 from vgc import _core
-
-
-def rpy_matrix(roll, pitch, yaw):
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(roll),
-        math.sin(roll),
-        math.cos(pitch),
-        math.sin(pitch),
-        math.cos(yaw),
-        math.sin(yaw),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def axis_angle(axis, angle):
-    axis = np.asarray(axis) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
-
-
-def origin_matrix(element):
-    origin = element.find("origin")
-    xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
-    rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
-    matrix = np.eye(4)
-    matrix[:3, :3] = rpy_matrix(*rpy)
-    matrix[:3, 3] = xyz
-    return matrix
-
-
-def reference_fk(urdf_path, values):
-    """Link poses of a URDF by plain matrix products (no KDL, no vgc)."""
-    root = ET.parse(urdf_path).getroot()
-    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
-    poses = {}
-
-    def pose(link):
-        if link in poses:
-            return poses[link]
-        if link not in joints:
-            poses[link] = np.eye(4)
-            return poses[link]
-        joint = joints[link]
-        local = origin_matrix(joint)
-        q = values.get(joint.get("name"), 0.0)
-        axis = [
-            float(v) for v in (joint.find("axis").get("xyz") if joint.find("axis") is not None else "1 0 0").split()
-        ]
-        motion = np.eye(4)
-        if joint.get("type") in ("revolute", "continuous"):
-            motion[:3, :3] = axis_angle(axis, q)
-        elif joint.get("type") == "prismatic":
-            motion[:3, 3] = np.asarray(axis) * q
-        poses[link] = pose(joint.find("parent").get("link")) @ local @ motion
-        return poses[link]
-
-    return {link.get("name"): pose(link.get("name")) for link in root.findall("link")}
 
 
 def test_forward_kinematics_matches_reference_urdf(shared, fetch):
@@ -83,16 +20,6 @@ def test_forward_kinematics_matches_reference_urdf(shared, fetch):
         assert {link.name for link in fetch.links} == set(reference)
         for link, pose in zip(fetch.links, ours, strict=True):
             np.testing.assert_allclose(pose, reference[link.name], atol=1e-9, err_msg=link.name)
-
-
-def read_stl_vertices(path):
-    data = path.read_bytes()
-    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
-    if 84 + 50 * count == len(data):
-        record = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
-        return np.frombuffer(data, dtype=record, count=count, offset=84)["v"].reshape(-1, 3).astype(float)
-    words = data.decode("ascii").split()
-    return np.array([words[i + 1 : i + 4] for i, w in enumerate(words) if w == "vertex"], dtype=float)
 
 
 def outside_distance(primitive, points):

@@ -6,6 +6,7 @@ robot: fetch
 group: arm_with_torso
 start: tuck
 target: box_target
+fixed_grasp: {face: front, theta: 1.2, s: 0.03}
 objects:
   - id: table
     type: box

@@ -1,0 +1,445 @@
+"""Grasp planning: variable grasp pose with commitment (the paper's Section II-C) and its baselines.
+
+Every method is a pure function of (scene, target, options, seed) and returns a `PlanResult`
+(docs/results.md) whose `details` carry the chosen grasp, the number of TrajOpt runs and one
+record per TrajOpt run. `plan` is the entry point; docs/grasps.md explains the algorithm.
+"""
+
+import multiprocessing
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from . import _core
+from .errors import invalid
+from .grasps import FETCH_GRIPPER_LINKS, Grasp, GraspOptions, GraspSampler, Gripper
+from .robot import robot_by_name
+from .scene import Scene
+from .solvers import PlanResult
+
+METHODS = ("ours", "rrt_connect", "fixed_goal", "vg_single", "vg_multi")
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Parameters of the grasp planners (the paper's Table I and its baselines)."""
+
+    mu_max: float = 1e-3  # Final constraint tolerance: every answer violates no constraint by more.
+    mu0_factor: float = 100.0  # mu0 = mu0_factor * mu_max: the relaxed tolerance of the first iterations.
+    mu_decay: float = 0.1  # mu is multiplied by this at each commitment step, down to mu_max.
+    max_iterations: int = 20  # MaxIters: TrajOpt runs towards sampled grasps (refinements not counted).
+    waypoints: int = 25  # N0: waypoints over the whole horizon.
+    commit_fraction: float = 0.2  # Share of the current horizon's waypoints committed per commitment step.
+    max_committed: float = 0.4  # Upper bound on committed waypoints, as a share of N0.
+    multi_grasps: int = 5  # Variable Goal multi-iteration: grasps tried.
+    time_limit: float = 30.0  # Wall-clock budget of the whole query (s).
+    safety_distance: float = 0.01  # d_safe of TrajOpt against obstacles and the robot itself (m).
+    rrt_time_limit: float = 2.0  # RRT-Connect baseline: its own planning budget (s), within time_limit.
+    grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
+    trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
+    relaxed_stop: bool = True  # Runs at mu > mu_max stop once within mu, not polishing the cost.
+    batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
+    workers: int = 1  # Processes evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
+
+    def validate(self) -> "PlannerOptions":
+        checks = {
+            "mu_max": self.mu_max > 0,
+            "mu0_factor": self.mu0_factor >= 1,
+            "mu_decay": 0 < self.mu_decay < 1,
+            "max_iterations": isinstance(self.max_iterations, int) and self.max_iterations >= 1,
+            "waypoints": isinstance(self.waypoints, int) and self.waypoints >= 4,
+            "commit_fraction": 0 < self.commit_fraction < 1,
+            "max_committed": 0 <= self.max_committed < 1,
+            "multi_grasps": isinstance(self.multi_grasps, int) and self.multi_grasps >= 1,
+            "time_limit": self.time_limit > 0,
+            "safety_distance": self.safety_distance >= 0,
+            "rrt_time_limit": self.rrt_time_limit > 0,
+            "trajopt_iterations": isinstance(self.trajopt_iterations, int) and self.trajopt_iterations >= 1,
+            "batch": isinstance(self.batch, int) and self.batch >= 1,
+            "workers": isinstance(self.workers, int) and 1 <= self.workers <= 64,
+        }
+        for name, ok in checks.items():
+            value = getattr(self, name)
+            if not ok or (isinstance(value, float) and not np.isfinite(value)):
+                raise invalid("PlannerOptions", name, f"out of range: {value!r}")
+        return self
+
+
+@dataclass(frozen=True)
+class _Run:
+    """One TrajOpt run to a grasp pose: from `start_group`, over `waypoints`, at `tolerance`."""
+
+    start_group: np.ndarray
+    pose: np.ndarray
+    initial: np.ndarray | None
+    tolerance: float
+    waypoints: int
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """What a TrajOpt run found, as plain data (it crosses process boundaries)."""
+
+    success: bool
+    status: str
+    trajectory: np.ndarray
+    cost: float
+    iterations: int
+    solve_time: float
+    constraint_violation: float
+
+
+@dataclass(frozen=True)
+class _Solver:
+    """Everything a TrajOpt run needs besides the run itself; rebuilt in each worker process."""
+
+    scene: Scene
+    joints: list
+    link: int
+    target_index: int
+    clearance: float
+    options: PlannerOptions
+
+    def __getstate__(self):
+        # The robot and collision model are C++ objects: send the scene as data and rebuild them.
+        scene = self.scene
+        spec = (scene.name, scene.robot_name, scene.start, scene.group, scene.objects, scene.target)
+        return {
+            "spec": spec,
+            **{k: getattr(self, k) for k in ("joints", "link", "target_index", "clearance")},
+            "options": self.options,
+        }
+
+    def __setstate__(self, state):
+        name, robot_name, start, group, objects, target = state.pop("spec")
+        scene = Scene(name, robot_by_name(robot_name), robot_name, start, group, objects, target)
+        for key, value in {"scene": scene, **state}.items():
+            object.__setattr__(self, key, value)
+
+    def run(self, run: _Run, deadline: float) -> _Outcome:
+        """One TrajOpt run, stopped at `deadline` (time.time()); none at all once it has passed."""
+        time_limit = deadline - time.time()
+        if time_limit <= 0:
+            return _Outcome(False, "time_limit", np.zeros((0, len(self.joints))), 0.0, 0, 0.0, 0.0)
+        options = _core.TrajOptOptions()
+        options.safety_distance = self.options.safety_distance
+        options.object_safety_distance = {self.target_index: 0.5 * self.clearance}
+        options.max_iterations = self.options.trajopt_iterations
+        options.time_limit = time_limit
+        options.stop_at_tolerance = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
+        start = self.scene.start.copy()
+        start[self.joints] = run.start_group
+        goal = _core.TrajOptGoal.poseGoal(self.link, run.pose)
+        initial = np.zeros((0, 0)) if run.initial is None else run.initial
+        result = _core.solveTrajOpt(
+            self.scene.collision_model, self.joints, start, goal, initial, run.tolerance, run.waypoints, options
+        )
+        return _Outcome(
+            bool(result.success),
+            result.status,
+            np.asarray(result.trajectory),
+            float(result.cost),
+            int(result.iterations),
+            float(result.solve_time),
+            float(result.constraint_violation),
+        )
+
+
+_worker_solver: _Solver | None = None
+
+
+def _start_worker(solver: _Solver) -> None:
+    global _worker_solver
+    _worker_solver = solver
+
+
+def _run_in_worker(job: tuple[_Run, float]) -> _Outcome:
+    return _worker_solver.run(*job)
+
+
+@dataclass
+class _Query:
+    """What every method shares: the scene, its target, the sampler, the clock and the run log."""
+
+    scene: Scene
+    target: str
+    options: PlannerOptions
+    rng: np.random.Generator
+    sampler: GraspSampler
+    link: int
+    joints: list
+    started: float
+    solver: _Solver
+    recording: object = None
+    pool: ProcessPoolExecutor | None = None
+    runs: list = field(default_factory=list)
+
+    def remaining(self) -> float:
+        return self.options.time_limit - (time.perf_counter() - self.started)
+
+    def trajopt(self, runs: list[_Run]) -> list[_Outcome]:
+        """TrajOpt runs, side by side in the worker processes when there are several, all within
+        the query's time budget."""
+        deadline = time.time() + self.remaining()  # wall clock: the workers share it
+        if self.pool is None or len(runs) == 1:
+            return [self.solver.run(run, deadline) for run in runs]
+        return list(self.pool.map(_run_in_worker, [(run, deadline) for run in runs]))
+
+    def facing(self, start_group: np.ndarray, grasp: Grasp) -> Grasp:
+        """Of the grasp and its symmetric twin (the pads swapped), the one nearer the gripper's
+        orientation at `start_group`: the wrist then turns least."""
+        start = self.scene.start.copy()
+        start[self.joints] = start_group
+        current = _core.linkPose(self.scene.robot, start, self.link)[:3, :3]
+        twin = grasp.flipped()
+        turn = [np.trace(current.T @ g.pose[:3, :3]) for g in (grasp, twin)]
+        return grasp if turn[0] >= turn[1] else twin
+
+    def log(self, iteration: int, kind: str, grasp: Grasp, result, **state) -> None:
+        self.runs.append(
+            {
+                "iteration": iteration,
+                "kind": kind,
+                "grasp": grasp.parameters,
+                "success": bool(result.success),
+                "cost": float(result.cost),
+                "status": result.status,
+                "waypoints": int(len(result.trajectory)),
+                "sqp_iterations": result.iterations,
+                "solve_time_s": result.solve_time,
+                "constraint_violation": result.constraint_violation,
+                **state,
+            }
+        )
+        if self.recording is not None:
+            self.recording.log_attempt(iteration, kind, result.trajectory, result.success, result.cost)
+
+
+def plan(
+    scene: Scene,
+    target: str | None = None,
+    method: str = "ours",
+    seed: int = 0,
+    options: PlannerOptions | None = None,
+    recording=None,
+) -> PlanResult:
+    """Plans a trajectory from the scene's start to a grasp of `target` (default: the scene's target).
+
+    `recording` (a vgc.recording.Recording) receives every grasp, TrajOpt run and commitment step.
+    """
+    options = (options or PlannerOptions()).validate()
+    if method not in METHODS:
+        raise invalid("plan", "method", f"unknown method '{method}' (one of {', '.join(METHODS)})")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise invalid("plan", "seed", "must be an integer in [0, 2**32)")
+    target = target or scene.target
+    if target is None:
+        raise invalid(scene.source or scene.name, "target", "the scene names no target; pass one")
+    started = time.perf_counter()
+    sampler = GraspSampler(scene, target, scene_gripper(scene), options.grasp)
+    joints = list(scene.robot.group(scene.group))
+    link = scene.robot.linkIndex(sampler.gripper.link)
+    solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
+    query = _Query(
+        scene, target, options, np.random.default_rng(seed), sampler, link, joints, started, solver, recording
+    )
+    report = scene.start_report()
+    if not report["start_valid"]:
+        reason = "outside the joint limits" if not report["start_in_limits"] else "in collision"
+        return _finish(query, method, seed, None, None, "invalid_start", f"the start configuration is {reason}")
+    run = {
+        "ours": _ours,
+        "rrt_connect": _rrt_connect,
+        "fixed_goal": _fixed_goal,
+        "vg_single": lambda q: _variable_goal(q, 1),
+        "vg_multi": lambda q: _variable_goal(q, options.multi_grasps),
+    }[method]
+    if options.workers > 1 and method in ("ours", "vg_multi"):
+        # Ipopt runs one solve at a time per process (see trajopt.cpp), so parallel runs need processes.
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(["vgc.planner"])
+        with ProcessPoolExecutor(options.workers, context, initializer=_start_worker, initargs=(solver,)) as pool:
+            query.pool = pool
+            trajectory, grasp, status, message = run(query)
+    else:
+        trajectory, grasp, status, message = run(query)
+    return _finish(query, method, seed, trajectory, grasp, status, message)
+
+
+def scene_gripper(scene: Scene) -> Gripper:
+    """The gripper of the scene's robot (Fetch's parallel gripper)."""
+    if scene.robot_name != "fetch":
+        raise invalid(scene.source or scene.name, "robot", "grasp planning knows the Fetch gripper only")
+    return Gripper.from_robot(scene.robot, *FETCH_GRIPPER_LINKS)
+
+
+def _finish(query: _Query, method, seed, trajectory, grasp, status, message) -> PlanResult:
+    success = trajectory is not None
+    scene = query.scene
+    if trajectory is None:
+        trajectory = np.zeros((0, len(query.joints)))
+    cost = float(_core.trajectoryCost(trajectory)) if success else 0.0
+    if query.recording is not None:
+        query.recording.log_result(trajectory, success, cost, grasp)
+    details = {
+        "target": query.target,
+        "grasp": None if grasp is None else {**grasp.to_dict(), "parameters": grasp.parameters},
+        "trajopt_runs": sum(1 for r in query.runs if r["kind"] != "rrt_connect"),
+        "iterations": query.runs,
+        "options": _options_dict(query.options),
+    }
+    return PlanResult(
+        success, method, scene, trajectory, cost, time.perf_counter() - query.started, seed, status, message, details
+    )
+
+
+def _options_dict(options: PlannerOptions) -> dict:
+    values = {k: v for k, v in vars(options).items() if k != "grasp"}
+    values["grasp"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(options.grasp).items()}
+    return values
+
+
+def _sample(query: _Query, iteration: int, start_group: np.ndarray) -> Grasp:
+    """A random grasp, turned to face the gripper at `start_group`."""
+    grasp = query.facing(start_group, query.sampler.sample(query.rng))
+    if query.recording is not None:
+        query.recording.log_grasp(iteration, grasp)
+    return grasp
+
+
+def _variable_goal(query: _Query, grasps: int):
+    """Variable Goal baselines: TrajOpt at mu_max to `grasps` random grasps; the cheapest success wins."""
+    start = query.scene.start[query.joints]
+    sampled = [_sample(query, iteration, start) for iteration in range(grasps)]
+    runs = [_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints) for grasp in sampled]
+    best = None
+    for iteration, (grasp, result) in enumerate(zip(sampled, query.trajopt(runs), strict=True)):
+        query.log(iteration, "outer", grasp, result)
+        if result.success and (best is None or result.cost < best[0].cost):
+            best = (result, grasp)
+    return _best_or_failure(query, best)
+
+
+def _fixed_goal(query: _Query):
+    """Fixed Goal baseline: TrajOpt once to the scene's hand-chosen grasp."""
+    spec = query.scene.fixed_grasp
+    if spec is None:
+        raise invalid(query.scene.source or query.scene.name, "fixed_grasp", "the scene has no hand-chosen grasp")
+    start = query.scene.start[query.joints]
+    grasp = query.facing(start, query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
+    if query.recording is not None:
+        query.recording.log_grasp(0, grasp)
+    (result,) = query.trajopt([_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints)])
+    query.log(0, "outer", grasp, result)
+    return _best_or_failure(query, (result, grasp) if result.success else None)
+
+
+def _rrt_connect(query: _Query):
+    """RRT-Connect baseline: one random grasp, its collision-free IK solutions as the goal set."""
+    scene, model = query.scene, query.scene.collision_model
+    grasp = _sample(query, 0, scene.start[query.joints])
+    ik = _core.IkOptions()
+    ik.seed = int(query.rng.integers(2**31))
+    ik.time_limit = min(0.5, max(query.remaining(), 1e-3))
+    solutions = _core.solveIk(scene.robot, query.joints, query.link, grasp.pose, scene.start, ik).solutions
+    goals = [np.asarray(q)[query.joints] for q in solutions if not model.inCollision(q)]
+    if not goals:
+        return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
+    options = _core.RrtConnectOptions()
+    options.seed = int(query.rng.integers(2**31))
+    options.time_limit = max(min(query.options.rrt_time_limit, query.remaining()), 1e-3)
+    options.waypoints = query.options.waypoints
+    result = _core.planRrtConnect(model, query.joints, scene.start, goals, options)
+    query.runs.append(
+        {
+            "iteration": 0,
+            "kind": "rrt_connect",
+            "grasp": grasp.parameters,
+            "success": bool(result.success),
+            "cost": float(result.cost),
+            "status": result.status,
+            "solve_time_s": float(result.planning_time),
+        }
+    )
+    if query.recording is not None:
+        query.recording.log_attempt(0, "outer", result.trajectory, result.success, result.cost)
+    if not result.success:
+        return None, grasp, result.status, f"RRT-Connect: {result.status}"
+    return np.asarray(result.trajectory), grasp, "solved", ""
+
+
+def _ours(query: _Query):
+    """Variable grasp pose with commitment (Section II-C).
+
+    Each outer iteration samples a grasp and runs TrajOpt over the current horizon: N waypoints
+    from the last committed waypoint, at tolerance mu. After s_thres successes the cheapest one's
+    first waypoints are committed (N shrinks), mu tightens towards mu_max and s_thres grows by one.
+    Whenever mu <= mu_max, a success is refined: committed + current waypoints re-optimised over the
+    whole horizon, and a valid result becomes a candidate. The answer is the cheapest candidate.
+    """
+    options = query.options
+    mu = options.mu0_factor * options.mu_max
+    committed = query.scene.start[query.joints][None, :].copy()  # row 0 is the start
+    horizon, successes, threshold = options.waypoints, 0, 1
+    limit = int(np.floor(options.max_committed * options.waypoints))
+    pending, candidates = [], []
+    for first in range(0, options.max_iterations, options.batch):
+        if query.remaining() <= 0:
+            break
+        state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
+        iterations = range(first, min(first + options.batch, options.max_iterations))
+        grasps = [_sample(query, iteration, committed[-1]) for iteration in iterations]
+        results = query.trajopt([_Run(committed[-1], grasp.pose, None, mu, horizon) for grasp in grasps])
+        refine = []
+        for iteration, grasp, result in zip(iterations, grasps, results, strict=True):
+            successes += int(result.success)
+            query.log(iteration, "outer", grasp, result, s=successes, **state)
+            if result.success:
+                pending.append((result, grasp))
+                if mu <= options.mu_max * (1 + 1e-9):
+                    refine.append((iteration, grasp, result))
+        # Refinement: the committed waypoints joined to each solution, optimised over the whole horizon.
+        joined = [
+            _Run(committed[0], g.pose, np.vstack([committed[:-1], r.trajectory]), options.mu_max, options.waypoints)
+            for _, g, r in refine
+        ]
+        for (iteration, grasp, _), refined in zip(refine, query.trajopt(joined) if joined else [], strict=True):
+            query.log(iteration, "refinement", grasp, refined, **state)
+            if refined.success:
+                candidates.append((refined, grasp))
+                if query.recording is not None:
+                    query.recording.log_candidate(iteration, refined.trajectory, refined.cost)
+        if successes >= threshold:
+            best = min(pending, key=lambda entry: entry[0].cost)[0].trajectory
+            count = min(int(np.ceil(options.commit_fraction * horizon)), limit - (len(committed) - 1), horizon - 3)
+            if count > 0:
+                committed = np.vstack([committed, best[1 : count + 1]])
+                horizon -= count
+            mu = max(mu * options.mu_decay, options.mu_max)
+            threshold += 1
+            successes, pending = 0, []
+        if query.recording is not None:
+            query.recording.log_state(iterations[-1], mu, horizon, successes, threshold, committed)
+    best = min(candidates, key=lambda entry: entry[0].cost) if candidates else None
+    return _best_or_failure(query, best)
+
+
+def _best_or_failure(query: _Query, best):
+    if best is not None:
+        return np.asarray(best[0].trajectory), best[1], "solved", ""
+    timed_out = query.remaining() <= 0
+    status = "time_limit" if timed_out else "no_solution"
+    tried = len(query.runs)
+    reason = "the time limit ran out" if timed_out else "no TrajOpt run gave a valid trajectory"
+    return None, None, status, f"{reason} ({tried} run(s))"
+
+
+def planner_options(**overrides) -> PlannerOptions:
+    """PlannerOptions with some fields replaced (grasp options by a dict under 'grasp')."""
+    grasp = overrides.pop("grasp", None)
+    options = replace(PlannerOptions(), **overrides)
+    if grasp is not None:
+        options = replace(options, grasp=replace(options.grasp, **grasp))
+    return options.validate()

@@ -1,0 +1,244 @@
+"""The grasp planners on the paper's four scenes: validity (dense check, goal, reference meshes),
+the commitment schedule of Table I, the baselines' metrics, seeds, budgets and bad input."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import vgc
+from reference import mesh_penetrations
+from test_recording import read
+from vgc import _core
+from vgc.planner import METHODS, PlannerOptions, plan, planner_options
+from vgc.recording import Recording
+
+SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
+
+
+@pytest.fixture(scope="module")
+def ours():
+    """Our method once per built-in scene (seed 0)."""
+    return {name: plan(vgc.load_scene(name), method="ours", seed=0) for name in SCENES}
+
+
+def assert_valid(result, shared=None):
+    """A success is collision-free (dense check), within the limits, starts at the start and ends
+    at the reported grasp pose; with ../shared, no reference mesh vertex enters any obstacle."""
+    scene = result.scene
+    joints = list(scene.robot.group(scene.group))
+    trajectory = np.asarray(result.trajectory)
+    np.testing.assert_allclose(trajectory[0], scene.start[joints], atol=1e-9)
+    full = np.repeat(scene.start[None, :], len(trajectory), axis=0)
+    full[:, joints] = trajectory
+    check = _core.checkTrajectory(scene.collision_model, full)
+    assert check.valid, check.reason
+    assert all(scene.robot.withinLimits(q, 1e-6) for q in full)
+    assert result.cost == pytest.approx(_core.trajectoryCost(trajectory))
+    grasp = result.details["grasp"]
+    final = _core.linkPose(scene.robot, full[-1], scene.robot.linkIndex("gripper_link"))
+    tolerance = result.details["options"]["mu_max"]
+    np.testing.assert_allclose(final[:3, 3], grasp["pose"]["position"], atol=0.001 + tolerance)
+    if shared is not None:
+        assert mesh_penetrations(shared / "fetch", result.to_json()) == []
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_ours_finds_a_valid_grasp_trajectory(ours, shared, name):
+    result = ours[name]
+    assert result.success, result.message
+    assert result.status == "solved"
+    assert_valid(result, shared)
+    assert result.details["grasp"]["target"] == result.scene.target
+
+
+def test_the_mesh_check_sees_a_collision(shared, ours):
+    # The independent check must be able to fail: the same answer with an obstacle on the gripper.
+    record = ours["cylinder_2"].to_json()
+    gripper = json.loads(json.dumps(record["grasp"]["pose"]))
+    record["obstacles"].append({"id": "on_gripper", "type": "sphere", "dimensions": [0.05], "pose": gripper})
+    assert any("on_gripper" in line for line in mesh_penetrations(shared / "fetch", record))
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_commitment_follows_the_papers_schedule(ours, name):
+    """Table I: mu starts at 100 mu_max and tightens to mu_max; s_thres starts at 1 and grows by one
+    per commitment; committed plus horizon waypoints always make N0; refinement only at mu_max;
+    the answer is the cheapest successful refinement."""
+    result = ours[name]
+    options = PlannerOptions()
+    outer = [r for r in result.details["iterations"] if r["kind"] == "outer"]
+    refinements = [r for r in result.details["iterations"] if r["kind"] == "refinement"]
+    assert outer[0]["mu"] == pytest.approx(options.mu0_factor * options.mu_max)
+    assert outer[0]["s_thres"] == 1 and outer[0]["committed"] == 0 and outer[0]["horizon"] == options.waypoints
+    for before, after in zip(outer, outer[1:], strict=False):
+        assert after["mu"] <= before["mu"] and after["mu"] >= options.mu_max * (1 - 1e-12)
+        assert after["s_thres"] - before["s_thres"] in (0, 1)
+        committed = after["s_thres"] != before["s_thres"]
+        assert committed == (before["success"] and before["s"] == before["s_thres"])
+        assert after["committed"] >= before["committed"]
+    for run in outer:
+        assert run["committed"] + run["horizon"] == options.waypoints
+        assert run["committed"] <= options.max_committed * options.waypoints
+    for run in refinements:
+        assert run["mu"] <= options.mu_max * (1 + 1e-12)
+        assert run["waypoints"] in (0, options.waypoints)
+    assert len(outer) == options.max_iterations
+    best = min((r["cost"] for r in refinements if r["success"]), default=None)
+    assert result.cost == pytest.approx(best)
+
+
+@pytest.mark.parametrize("method", [m for m in METHODS if m != "ours"])
+def test_every_baseline_reports_the_same_metrics(shared, method):
+    scene = vgc.load_scene("cylinder_2")
+    result = plan(scene, method=method, seed=3)
+    record = result.to_json()
+    for key in ("success", "cost", "planning_time_s", "trajopt_runs", "grasp", "iterations", "method", "seed"):
+        assert key in record
+    assert record["method"] == method and record["seed"] == 3
+    expected_runs = {"rrt_connect": 0, "fixed_goal": 1, "vg_single": 1, "vg_multi": PlannerOptions().multi_grasps}
+    assert record["trajopt_runs"] == expected_runs[method]
+    if method == "fixed_goal":
+        assert result.success, result.message  # the hand-chosen grasp is feasible by construction
+        assert record["grasp"]["theta"] == pytest.approx(scene.fixed_grasp["theta"])
+    if method == "vg_multi" and result.success:
+        successes = [r["cost"] for r in record["iterations"] if r["success"]]
+        assert result.cost == pytest.approx(min(successes))
+    if result.success:
+        assert_valid(result, shared)
+    else:
+        assert record["message"] and record["trajectory"] == []
+
+
+def test_the_same_seed_gives_the_same_trajectory_in_a_fresh_process():
+    scene = vgc.load_scene("cylinder_2")
+    here = plan(scene, method="ours", seed=5)
+    code = (
+        "import json, vgc; from vgc.planner import plan; "
+        "r = plan(vgc.load_scene('cylinder_2'), method='ours', seed=5); "
+        "print(json.dumps(r.to_json()['trajectory']))"
+    )
+    output = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    fresh = np.array(json.loads(output.strip().splitlines()[-1]))
+    assert here.success
+    assert np.array_equal(np.asarray(here.trajectory), fresh)  # bit-identical
+    other = plan(scene, method="ours", seed=6)
+    assert not np.array_equal(np.asarray(here.trajectory), np.asarray(other.trajectory))
+
+
+def test_the_time_limit_is_honoured():
+    scene = vgc.load_scene("box_shelf")
+    limit = 1.0
+    result = plan(scene, method="ours", seed=1, options=planner_options(time_limit=limit))
+    assert result.planning_time_s <= limit + 0.5
+    assert result.status in ("solved", "time_limit")
+    if result.success:
+        assert_valid(result)
+
+
+def test_a_start_in_collision_fails_at_once():
+    scene = vgc.load_scene("cylinder_1")
+    table = scene.object("table")
+    inside = dataclasses.replace(table, id="block", dimensions=(2.0, 2.0, 2.0), position=np.zeros(3))
+    blocked = dataclasses.replace(scene, objects=[*scene.objects, inside])
+    result = plan(blocked, method="ours")
+    assert not result.success and result.status == "invalid_start"
+    assert "collision" in result.message and result.planning_time_s < 0.5
+
+
+def test_bad_input_is_named():
+    scene = vgc.load_scene("cylinder_1")
+    cases = [
+        (dict(method="nope"), "method"),
+        (dict(target="nothing"), "target"),
+        (dict(seed=-1), "seed"),
+        (dict(options=dataclasses.replace(PlannerOptions(), mu_max=float("nan"))), "mu_max"),
+        (dict(options=dataclasses.replace(PlannerOptions(), waypoints=2)), "waypoints"),
+        (dict(options=dataclasses.replace(PlannerOptions(), commit_fraction=1.5)), "commit_fraction"),
+    ]
+    for kwargs, field in cases:
+        with pytest.raises(vgc.InvalidInputError) as error:
+            plan(scene, **kwargs)
+        assert error.value.field == field, kwargs
+    with pytest.raises(vgc.InvalidInputError) as error:
+        plan(dataclasses.replace(scene, target=None))
+    assert error.value.field == "target"
+    with pytest.raises(vgc.InvalidInputError) as error:
+        plan(dataclasses.replace(scene, fixed_grasp=None), method="fixed_goal")
+    assert error.value.field == "fixed_grasp"
+
+
+def test_a_plan_is_recorded_step_by_step(tmp_path):
+    scene = vgc.load_scene("cylinder_2")
+    path = tmp_path / "plan.rrd"
+    with Recording(path, scene) as recording:
+        result = plan(scene, method="ours", seed=2, recording=recording)
+    columns = read(path)
+    runs = result.details["iterations"]
+    attempts = {entity for entity in columns if entity.startswith("/attempts/")}
+    assert len(attempts) == len(runs)
+    grasps = {entity for entity in columns if entity.startswith("/grasps/")}
+    assert len(grasps) == PlannerOptions().max_iterations
+    assert "/motion/robot" in " ".join(columns) and "/result/path" in columns
+
+
+def test_parallel_batches_give_the_serial_answer():
+    # A batch's grasps are sampled in order and its results processed in order, so the worker
+    # processes change only the wall time, never the answer.
+    scene = vgc.load_scene("cylinder_2")
+    serial = plan(scene, method="ours", seed=4, options=planner_options(batch=2, max_iterations=6))
+    parallel = plan(scene, method="ours", seed=4, options=planner_options(batch=2, max_iterations=6, workers=2))
+    assert serial.success == parallel.success
+    assert np.array_equal(np.asarray(serial.trajectory), np.asarray(parallel.trajectory))
+    strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
+    assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
+    # Batches of two: both grasps of a batch start from the same horizon.
+    outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
+    assert [r["horizon"] for r in outer[0::2]] == [r["horizon"] for r in outer[1::2]]
+
+
+@pytest.mark.parametrize("case", ["out of reach", "enclosed"])
+def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
+    scene = vgc.load_scene("cylinder_1")
+    target = scene.object("cylinder_target")
+    if case == "out of reach":
+        moved = dataclasses.replace(target, position=np.array([3.0, 0.0, 0.8]))
+        objects = [moved if o.id == target.id else o for o in scene.objects]
+    else:  # a closed box around the target: every grasp pose puts the gripper inside its walls
+        shell = dataclasses.replace(target, id="shell", type="box", dimensions=(0.3, 0.3, 0.3))
+        objects = [*scene.objects, shell]
+    result = plan(dataclasses.replace(scene, objects=objects), method="ours", seed=0)
+    assert not result.success and result.status == "no_solution"
+    assert result.planning_time_s < 2.0, result.planning_time_s
+    statuses = {r["status"] for r in result.details["iterations"]}
+    assert statuses == {"unreachable_goal" if case == "out of reach" else "invalid_goal"}
+
+
+def validity_sweep(shared, tmp_path, kinds_and_seeds):
+    """Every method on generated scenes: every success must pass every check, failures say why."""
+    from vgc.generate import generate_scenes
+
+    checked = 0
+    for kind, seed in kinds_and_seeds:
+        (path,) = generate_scenes(kind, 1, seed, tmp_path)
+        scene = vgc.load_scene(path)
+        for method in METHODS:
+            result = plan(scene, method=method, seed=seed)
+            if result.success:
+                assert_valid(result, shared)
+                checked += 1
+            else:
+                assert result.message
+    return checked
+
+
+def test_no_method_reports_an_invalid_success_on_random_scenes(shared, tmp_path):
+    assert validity_sweep(shared, tmp_path, [("table", 21), ("shelf", 22)]) >= 2
+
+
+@pytest.mark.slow
+def test_no_method_reports_an_invalid_success_on_many_random_scenes(shared, tmp_path):
+    kinds_and_seeds = [(kind, seed) for seed in range(100, 110) for kind in ("table", "shelf")]
+    assert validity_sweep(shared, tmp_path, kinds_and_seeds) >= 20
