@@ -1,0 +1,227 @@
+"""Benchmark sweeps: trials over scene sets x methods x seeds, one JSON line per finished trial
+(resumable), run on local processes or on a Dask distributed cluster. docs/experiments.md."""
+
+import json
+import math
+import multiprocessing
+import os
+import socket
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .errors import invalid
+from .scene_io import builtin_scene_names
+
+TRIALS_FILE = "trials.jsonl"
+PAPER_SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One plan to run: a scene (built-in name or file), a method and a seed."""
+
+    scene: str
+    label: str  # how tables name the scene
+    method: str
+    trial: int
+    seed: int
+    time_limit: float
+    request: str | None = None
+    target: str | None = None
+
+    @property
+    def key(self) -> tuple:
+        return (self.label, self.method, self.trial)
+
+
+def scene_set(spec: str) -> list[dict]:
+    """Scenes named by `spec`: `paper` (the four built-in scenes of the paper), a built-in scene
+    name, a scene file, a folder of scene files, or `mbm:FOLDER[:N]` (the first N grasp tasks per
+    scenario of a MotionBenchMaker folder with tasks.json)."""
+    if spec == "paper":
+        return [{"scene": name, "label": name} for name in PAPER_SCENES]
+    if spec in builtin_scene_names():
+        return [{"scene": spec, "label": spec}]
+    if spec.startswith("mbm:"):
+        folder, _, count = spec[4:].partition(":")
+        return _mbm_tasks(Path(folder), int(count) if count else None)
+    path = Path(spec)
+    if path.is_dir():
+        files = sorted(path.glob("*.yaml"))
+        if not files:
+            raise invalid(spec, "scenes", "the folder holds no .yaml scene files")
+        return [{"scene": str(f), "label": f.stem} for f in files]
+    if path.is_file():
+        return [{"scene": str(path), "label": path.stem}]
+    raise invalid("bench", "scenes", f"'{spec}' is no built-in scene, file, folder or mbm:FOLDER")
+
+
+def _mbm_tasks(folder: Path, per_scenario: int | None) -> list[dict]:
+    index = folder / "tasks.json"
+    if not index.is_file():
+        raise invalid(str(index), "file", "no such file")
+    tasks, counts = [], {}
+    for entry in json.loads(index.read_text()):
+        counts[entry["scenario"]] = counts.get(entry["scenario"], 0) + 1
+        if per_scenario is None or counts[entry["scenario"]] <= per_scenario:
+            tasks.append(
+                {
+                    "scene": str(folder / entry["scene"]),
+                    "request": str(folder / entry["request"]),
+                    "target": entry["target"],
+                    "label": f"{entry['scenario']}/{entry['index']}",
+                }
+            )
+    return tasks
+
+
+def make_trials(scenes: list[dict], methods: list[str], trials: int, time_limit: float, seed: int = 0) -> list[Trial]:
+    """Every scene x method x trial; trial i runs with seed `seed + i`, whatever runs it."""
+    from .planner import METHODS
+
+    for method in methods:
+        if method not in METHODS:
+            raise invalid("bench", "methods", f"unknown method '{method}' (one of {', '.join(METHODS)})")
+    if trials < 1:
+        raise invalid("bench", "trials", "must be at least 1")
+    return [
+        Trial(s["scene"], s["label"], m, i, seed + i, time_limit, s.get("request"), s.get("target"))
+        for s in scenes
+        for m in methods
+        for i in range(trials)
+    ]
+
+
+def run_trial(trial: Trial) -> dict:
+    """Plans one trial; the record is the result contract plus the trial's identity and where it ran."""
+    from . import __version__
+    from .planner import plan, planner_options
+    from .scene_io import load_scene
+
+    scene = load_scene(trial.scene, trial.request)
+    result = plan(scene, trial.target, trial.method, trial.seed, planner_options(time_limit=trial.time_limit))
+    return {
+        **result.to_json(),
+        "label": trial.label,
+        "trial": trial.trial,
+        "trial_spec": asdict(trial),
+        "host": socket.gethostname(),
+        "vgc_version": __version__,
+    }
+
+
+def load_records(out: Path) -> list[dict]:
+    """The finished trials in `out`; a line cut short by a crash is dropped from the file."""
+    path = out / TRIALS_FILE
+    if not path.is_file():
+        return []
+    records, good_bytes = [], 0
+    with path.open("rb") as handle:
+        for line in handle:
+            if not line.endswith(b"\n"):
+                break
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError:
+                break
+            good_bytes += len(line)
+    if good_bytes != path.stat().st_size:
+        with path.open("r+b") as handle:
+            handle.truncate(good_bytes)
+    return records
+
+
+def record_key(record: dict) -> tuple:
+    return (record["label"], record["method"], record["trial"])
+
+
+def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, progress: bool = True) -> list[dict]:
+    """Runs the trials not yet in `out` and returns every record. Each finished trial is appended
+    (and flushed to disk) at once, so an interrupted sweep loses none. `scheduler` (a Dask
+    scheduler address, or a dask.distributed Client) runs them on that cluster; otherwise
+    `workers` local processes (0: one per core)."""
+    out.mkdir(parents=True, exist_ok=True)
+    records = load_records(out)
+    done = {record_key(r) for r in records}
+    pending = [t for t in trials if t.key not in done]
+    bar = _Progress(len(trials), len(trials) - len(pending), records, enabled=progress)
+    with (out / TRIALS_FILE).open("a") as sink:
+
+        def keep(record: dict) -> None:
+            sink.write(json.dumps(record) + "\n")
+            sink.flush()
+            os.fsync(sink.fileno())
+            records.append(record)
+            bar.update(record)
+
+        if pending and scheduler is not None:
+            _run_on_dask(pending, scheduler, keep)
+        elif pending:
+            _run_locally(pending, workers or os.cpu_count() or 1, keep)
+    bar.close()
+    return records
+
+
+def _run_locally(pending: list[Trial], workers: int, keep) -> None:
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["vgc.planner"])
+    with ProcessPoolExecutor(workers, context) as pool:
+        futures = {pool.submit(run_trial, trial) for trial in pending}
+        try:
+            while futures:
+                finished, futures = wait(futures, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    keep(future.result())
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _run_on_dask(pending: list[Trial], scheduler, keep) -> None:
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise invalid("bench", "executor", "Dask is not installed: pip install 'vgc[dask]'") from None
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        futures = client.map(run_trial, pending, pure=False)
+        for future in as_completed(futures):
+            keep(future.result())
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+class _Progress:
+    """One line on stderr: trials done, success so far, time left at the current rate."""
+
+    def __init__(self, total: int, done: int, records: list[dict], enabled: bool):
+        self.total, self.done, self.enabled = total, done, enabled
+        self.successes = sum(bool(r["success"]) for r in records)
+        self.started, self.fresh = time.monotonic(), 0
+        self._draw()
+
+    def update(self, record: dict) -> None:
+        self.done += 1
+        self.fresh += 1
+        self.successes += bool(record["success"])
+        self._draw()
+
+    def _draw(self) -> None:
+        if not self.enabled:
+            return
+        width = 30
+        filled = width * self.done // max(self.total, 1)
+        rate = (time.monotonic() - self.started) / self.fresh if self.fresh else math.nan
+        left = rate * (self.total - self.done)
+        eta = "?" if math.isnan(left) else f"{int(left // 60)}m{int(left % 60):02d}s"
+        share = f"{100 * self.successes / self.done:.0f}%" if self.done else "-"
+        bar = "#" * filled + "." * (width - filled)
+        print(f"\r[{bar}] {self.done}/{self.total} trials, success {share}, {eta} left", end="", file=sys.stderr)
+
+    def close(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr)

@@ -1,0 +1,120 @@
+"""Sweeps (local and Dask give the same trials; an interrupted sweep resumes), reports recomputed
+from the trial files, scene sets and the randomised scene generator."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import vgc
+from vgc.bench import TRIALS_FILE, load_records, make_trials, run_sweep, scene_set
+from vgc.generate import generate_scenes
+from vgc.planner import plan
+from vgc.report import bootstrap_interval, summarize, wilson_interval, write_report
+
+TIMING = {"planning_time_s", "solve_time_s", "host"}
+
+
+def comparable(record):
+    """A trial record without what depends on where and how fast it ran."""
+    if isinstance(record, dict):
+        return {k: comparable(v) for k, v in record.items() if k not in TIMING}
+    if isinstance(record, list):
+        return [comparable(v) for v in record]
+    return record
+
+
+def tiny_sweep():
+    return make_trials(scene_set("cylinder_2"), ["fixed_goal", "vg_single"], trials=2, time_limit=30.0)
+
+
+def test_local_and_dask_sweeps_give_identical_trials(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    local = run_sweep(tiny_sweep(), tmp_path / "local", workers=2, progress=False)
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = run_sweep(tiny_sweep(), tmp_path / "dask", scheduler=client, progress=False)
+    key = lambda r: (r["label"], r["method"], r["trial"])  # noqa: E731
+    assert len(local) == len(remote) == 4
+    assert [comparable(r) for r in sorted(local, key=key)] == [comparable(r) for r in sorted(remote, key=key)]
+    assert {r["seed"] for r in local} == {0, 1}
+
+
+def test_an_interrupted_sweep_resumes_without_losing_or_repeating_a_trial(tmp_path):
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "vgc.cli", "bench", "--scenes", "cylinder_2", "--methods", "fixed_goal"]
+    command += ["vg_single", "--trials", "3", "--workers", "1", "--quiet", "--out", str(out)]
+    process = subprocess.Popen(command, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(load_records(out)) < 2:
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    finished = len(load_records(out))
+    assert 2 <= finished < 6, "the sweep should have been killed midway"
+    with (out / TRIALS_FILE).open("a") as handle:
+        handle.write('{"label": "cut sho')  # a line the kill cut short
+    assert subprocess.run(command, check=False).returncode == 0
+    lines = (out / TRIALS_FILE).read_text().splitlines()
+    keys = [(r["label"], r["method"], r["trial"]) for r in map(json.loads, lines)]
+    assert len(keys) == 6 and len(set(keys)) == 6
+
+
+def synthetic(label, method, outcomes):
+    return [
+        {"label": label, "method": method, "trial": i, "success": ok, "cost": cost, "planning_time_s": seconds}
+        for i, (ok, cost, seconds) in enumerate(outcomes)
+    ]
+
+
+def test_the_report_is_recomputed_from_the_trial_files(tmp_path):
+    rng = np.random.default_rng(0)
+    outcomes = [(i < 7, float(rng.uniform(0.2, 0.8)), float(rng.uniform(1, 3))) for i in range(10)]
+    records = synthetic("box_table", "ours", outcomes) + synthetic("box_table", "rrt_connect", outcomes[:4])
+    (tmp_path / TRIALS_FILE).write_text("".join(json.dumps(r) + "\n" for r in records))
+    report = write_report(tmp_path).read_text()
+    row = next(line for line in report.splitlines() if "Ours" in line)
+    # 7 of 10: the Wilson interval is [0.397, 0.892] (z = 1.96).
+    assert "| 70 [40, 89] (n=10) |" in row
+    costs = [c for ok, c, _ in outcomes if ok]
+    assert f"{np.mean(costs):.3f} ± {np.std(costs, ddof=1):.3f}" in row
+    times = [t for _, _, t in outcomes]
+    assert f"{np.mean(times):.2f} ± {np.std(times, ddof=1):.2f}" in row
+    assert "| 97, 0.61, 123.3 |" in row  # the paper's Table II beside ours
+    low, high = wilson_interval(7, 10)
+    assert (round(low, 3), round(high, 3)) == (0.397, 0.892)
+    cost_low, cost_high = bootstrap_interval(costs)
+    assert cost_low < np.mean(costs) < cost_high
+    assert summarize(records)[("box_table", "rrt_connect")]["successes"] == 4
+    for name in ("success", "cost", "time", "cost_vs_time"):
+        assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_scene_sets(shared, tmp_path):
+    assert [s["label"] for s in scene_set("paper")] == ["box_shelf", "box_table", "cylinder_1", "cylinder_2"]
+    tasks = scene_set(f"mbm:{shared / 'mbm' / 'fetch'}:1")
+    assert len(tasks) == 4 and all(t["target"] and t["request"] for t in tasks)
+    with pytest.raises(vgc.InvalidInputError) as error:
+        scene_set(str(tmp_path / "missing"))
+    assert error.value.field == "scenes"
+    with pytest.raises(vgc.InvalidInputError) as error:
+        make_trials(scene_set("paper"), ["nope"], 1, 1.0)
+    assert error.value.field == "methods"
+
+
+@pytest.mark.parametrize("kind", ["table", "shelf"])
+def test_generated_scenes_are_valid_and_seeded(tmp_path, kind):
+    (path,) = generate_scenes(kind, 1, seed=3, out=tmp_path / "a")
+    (again,) = generate_scenes(kind, 1, seed=3, out=tmp_path / "b")
+    assert path.read_text() == again.read_text()
+    scene = vgc.load_scene(path)
+    assert scene.start_report()["start_valid"]
+    assert scene.target == "target" and len(scene.objects) >= 3
+    result = plan(scene, method="fixed_goal")
+    assert result.success, result.message  # the stored grasp was planned when the scene was made
