@@ -73,8 +73,9 @@ def bootstrap_interval(values, resamples: int = 2000, seed: int = 0) -> tuple[fl
 
 
 def summarize(records: list[dict]) -> dict:
-    """(scene label, or scene set for labels "set/task", method) -> trials, successes, success rate with its Wilson interval, and
-    mean, standard deviation and bootstrap interval of the cost (successes) and time (all)."""
+    """(scene label, or the set of labels "set/task", method) -> trials, successes, success rate
+    with its Wilson interval, and mean, standard deviation and bootstrap interval of the cost
+    (successes) and time (all)."""
     groups = defaultdict(list)
     for record in records:
         # Tasks of one scene set (MotionBenchMaker's "scenario/index") are reported together.
@@ -172,7 +173,8 @@ def _plots(summary: dict, folder: Path) -> list[str]:
         axis.bar(x, rates, width, yerr=errors, capsize=2, label=METHOD_NAMES[method])
     axis.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=20)
     axis.set_ylabel("success % (95% Wilson interval)")
-    axis.legend(fontsize=8)
+    axis.set_ylim(0, 105)
+    axis.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=len(methods))
     figure.tight_layout()
     figure.savefig(folder / "success.png", dpi=100)
     plt.close(figure)

@@ -611,7 +611,7 @@ def laid_out(array: np.ndarray, layout: str, dtype):
         return np.repeat(converted, 2, axis=-1)[..., ::2]
     if layout == "reversed" and converted.ndim:
         return np.ascontiguousarray(converted[..., ::-1])[..., ::-1]
-    if layout == "list":
+    if layout == "list" and converted.ndim:  # a 0-d array's tolist() is a scalar, not a list
         return converted.tolist()
     return np.ascontiguousarray(converted)
 
