@@ -321,10 +321,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   // TrajOpt's sequential convex optimisation: l1 penalties on the violations, a trust region on the
   // steps, the penalty raised until the violations are within the tolerance; then denser collision
   // samples where the dense check still finds a collision between waypoints.
-  const RobotModel& model_robot = model.robot();
   for (int k = 1; k < waypoints; ++k) {
     for (int j = 0; j < m; ++j) {
-      const Joint& joint = model_robot.joints()[joints[j]];
+      const Joint& joint = robot.joints()[joints[j]];
       q(k, j) = std::clamp(q(k, j), joint.lower, joint.upper);
     }
   }

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import _core
 from .errors import invalid
-from .scene import Scene, SceneObject
+from .scene import Scene, SceneObject, quaternion_from_rotation
 
 FACES = ("front", "left", "right")
 
@@ -95,8 +95,6 @@ class Grasp:
         )
 
     def to_dict(self) -> dict:
-        from .scene import quaternion_from_rotation
-
         return {
             "target": self.target,
             "pose": {
