@@ -58,9 +58,11 @@ class QpSolver {
   QpSolver& operator=(const QpSolver&) = delete;
 
   bool ready() const { return ready_; }
-  Ipopt::ApplicationReturnStatus solve(const Ipopt::SmartPtr<Ipopt::TNLP>& qp, double wall_time) {
+  /// One QP within `seconds`. Debian 12's Ipopt (3.11) knows no wall-clock limit, only the
+  /// process's CPU time, which bounds the wall time while this solve holds the lock.
+  Ipopt::ApplicationReturnStatus solve(const Ipopt::SmartPtr<Ipopt::TNLP>& qp, double seconds) {
     const std::lock_guard<std::mutex> lock(ipopt_mutex);
-    app_->Options()->SetNumericValue("max_wall_time", std::max(wall_time, 1e-3));
+    app_->Options()->SetNumericValue("max_cpu_time", std::max(seconds, 1e-3));
     return app_->OptimizeTNLP(qp);
   }
 

@@ -18,6 +18,7 @@ namespace vgc::detail {
 using Ipopt::Index;
 using Ipopt::Number;
 constexpr double kInfinity = 1e19;  // Ipopt's default "no bound"
+constexpr std::size_t kMaxQpRows = 2000;  // collision rows per QP (see ConvexSubproblem)
 
 /// N x N matrix P with cost = sum over joints of q^T P q (q: one joint's column of waypoints).
 inline Eigen::MatrixXd costMatrix(int n, const CostWeights& weights) {
@@ -203,12 +204,21 @@ class ConvexSubproblem : public Ipopt::TNLP {
                    double penalty, double trust_region)
       : p_(problem), lin_(linearisation), around_(around), penalty_(penalty), trust_(trust_region) {
     nx_ = (p_.n - 1) * p_.m;
-    // A row that cannot turn positive anywhere in the trust region adds nothing to the model: leave it out.
+    // A row that cannot turn positive anywhere in the trust region adds nothing to the model: leave
+    // it out. Past kMaxQpRows, keep the rows that can turn most positive: one MUMPS factorisation
+    // cannot be interrupted, and its time grows with the rows (the merit still sees every pair).
+    std::vector<std::pair<double, const CollisionRow*>> candidates;
     for (const auto& row : lin_.collisions) {
       const auto [wa, wb] = sampleWeights(row.sample);
       const double reach = trust_ * row.gradient.lpNorm<1>() * ((row.sample.a >= 1 ? wa : 0.0) + wb);
-      if (row.value + reach > 0.0) collisions_.push_back(&row);
+      if (row.value + reach > 0.0) candidates.emplace_back(row.value + reach, &row);
     }
+    if (candidates.size() > kMaxQpRows) {
+      std::nth_element(candidates.begin(), candidates.begin() + kMaxQpRows, candidates.end(),
+                       [](const auto& x, const auto& y) { return x.first > y.first; });
+      candidates.resize(kMaxQpRows);
+    }
+    for (const auto& [score, row] : candidates) collisions_.push_back(row);
     nc_ = static_cast<int>(collisions_.size());
     ng_ = static_cast<int>(lin_.goal.error.size());
     rows_step_ = p_.options.max_joint_step > 0.0 ? (p_.n - 1) * p_.m : 0;

@@ -1,6 +1,7 @@
 """vgc solve: both solvers on MotionBenchMaker problems, the result contract, seeds and bad input."""
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -115,3 +116,27 @@ def test_resample_keeps_the_ends_and_spacing():
     np.testing.assert_allclose(out[0], polyline[0])
     np.testing.assert_allclose(out[-1], polyline[-1])
     np.testing.assert_allclose(np.linalg.norm(np.diff(out, axis=0), axis=1), 0.5)
+
+
+@pytest.mark.parametrize(
+    "safety_distance, activation_margin, interpolation_steps, waypoints",
+    [(1.0, 1.0, 10, 25), (0.01, 0.05, 2, 1000)],
+)
+def test_trajopt_keeps_its_time_limit_at_extreme_options(
+    safety_distance, activation_margin, interpolation_steps, waypoints
+):
+    # Every pair within 2 m at 275 samples (tens of thousands of rows), or 1000 waypoints: one QP
+    # must stay small enough (kMaxQpRows) and Ipopt must stop within the budget.
+    scene = vgc.load_scene("cylinder_2")
+    joints = list(scene.robot.group(scene.group))
+    goal = _core.TrajOptGoal.jointGoal(scene.robot.namedConfiguration("tuck")[joints])
+    options = _core.TrajOptOptions()
+    options.time_limit = 2.0
+    options.safety_distance, options.activation_margin = safety_distance, activation_margin
+    options.interpolation_steps = interpolation_steps
+    started = time.perf_counter()
+    result = _core.solveTrajOpt(
+        scene.collision_model, joints, scene.start, goal, np.zeros((0, 0)), 1e-3, waypoints, options
+    )
+    assert time.perf_counter() - started <= options.time_limit + 1.0, result.status
+    assert result.success == (result.constraint_violation <= 1e-3 and result.dense_check_passed)
