@@ -112,7 +112,6 @@ class Grasp:
 class _Side:
     """One side view: outward normal n, up axis u, and the cross-section's half extents along them."""
 
-    name: str
     normal: np.ndarray
     up: np.ndarray
     half_depth: float  # along n
@@ -230,7 +229,7 @@ class GraspSampler:
         if self.object.type == "box":
             axis, sign = self._face_axis(face)
             dims = self.object.dimensions
-            return _Side(face, sign * rotation[:, axis], up_vector, 0.5 * dims[axis], 0.5 * dims[up], False)
+            return _Side(sign * rotation[:, axis], up_vector, 0.5 * dims[axis], 0.5 * dims[up], False)
         toward = self._toward_robot()
         if self.object.type == "cylinder":
             toward = toward - (toward @ up_vector) * up_vector
@@ -238,7 +237,7 @@ class GraspSampler:
         normal = _rotate(toward, up_vector, alpha)
         radius = self._radius()
         half_height = 0.5 * self.object.dimensions[0] if self.object.type == "cylinder" else radius
-        return _Side("round", normal, up_vector, radius, half_height, self.object.type == "sphere")
+        return _Side(normal, up_vector, radius, half_height, self.object.type == "sphere")
 
 
 def _rotate(vector: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:

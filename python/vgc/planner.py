@@ -168,13 +168,19 @@ class _Query:
     options: PlannerOptions
     rng: np.random.Generator
     sampler: GraspSampler
-    link: int
-    joints: list
     started: float
     solver: _Solver
     recording: object = None
     pool: ProcessPoolExecutor | None = None
     runs: list = field(default_factory=list)
+
+    @property
+    def joints(self) -> list:
+        return self.solver.joints
+
+    @property
+    def link(self) -> int:
+        return self.solver.link
 
     def remaining(self) -> float:
         return self.options.time_limit - (time.perf_counter() - self.started)
@@ -242,9 +248,7 @@ def plan(
     joints = list(scene.robot.group(scene.group))
     link = scene.robot.linkIndex(sampler.gripper.link)
     solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
-    query = _Query(
-        scene, target, options, np.random.default_rng(seed), sampler, link, joints, started, solver, recording
-    )
+    query = _Query(scene, target, options, np.random.default_rng(seed), sampler, started, solver, recording)
     report = scene.start_report()
     if not report["start_valid"]:
         reason = "outside the joint limits" if not report["start_in_limits"] else "in collision"
