@@ -55,10 +55,11 @@ def test_ours_finds_a_valid_grasp_trajectory(ours, shared, name):
 
 
 def test_the_mesh_check_sees_a_collision(shared, ours):
-    # The independent check must be able to fail: the same answer with an obstacle on the gripper.
+    # The independent check must be able to fail: the same answer with an obstacle on the gripper
+    # (large enough to hold finger and palm vertices: the check tests mesh vertices).
     record = ours["cylinder_2"].to_json()
     gripper = json.loads(json.dumps(record["grasp"]["pose"]))
-    record["obstacles"].append({"id": "on_gripper", "type": "sphere", "dimensions": [0.05], "pose": gripper})
+    record["obstacles"].append({"id": "on_gripper", "type": "sphere", "dimensions": [0.08], "pose": gripper})
     assert any("on_gripper" in line for line in mesh_penetrations(shared / "fetch", record))
 
 
