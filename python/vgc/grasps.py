@@ -63,6 +63,13 @@ class Gripper:
 FETCH_GRIPPER_LINKS = ("gripper_link", ("l_gripper_finger_link", "r_gripper_finger_link"))
 
 
+def scene_gripper(scene: Scene) -> Gripper:
+    """The gripper of the scene's robot (Fetch's parallel gripper)."""
+    if scene.robot_name != "fetch":
+        raise invalid(scene.source or scene.name, "robot", "grasp planning knows the Fetch gripper only")
+    return Gripper.from_robot(scene.robot, *FETCH_GRIPPER_LINKS)
+
+
 @dataclass(frozen=True)
 class GraspOptions:
     """How grasps are sampled. Distances in metres, angles in radians."""
@@ -155,20 +162,33 @@ class GraspSampler:
         side = self._side(face, alpha)
         return _chord(side, theta, self.depth, 0.5 * self.gripper.pad_height)
 
-    def grasp(self, face: str, theta: float, s: float, alpha: float = 0.0) -> Grasp:
-        """The grasp with these parameters (s is clipped to its chord)."""
+    def check(self, face: str, theta: float, s: float, alpha: float = 0.0, source: str = "grasp") -> None:
+        """Raises InvalidInputError (field `face`, `theta`, `s` or `alpha`) unless these are
+        parameters the sampler could draw: a graspable face, theta in theta_range, s on its chord,
+        alpha within alpha_range on a round object (and 0 on a box)."""
         if face not in self.faces:
-            raise invalid("grasp", "face", f"'{face}' is not graspable on '{self.target}' (one of {self.faces})")
-        if not all(np.isfinite([theta, s, alpha])):
-            raise invalid("grasp", "parameters", "theta, s and alpha must be finite")
+            raise invalid(source, "face", f"'{face}' is not graspable on '{self.target}' (one of {self.faces})")
+        for name, value in (("theta", theta), ("s", s), ("alpha", alpha)):
+            if not np.isfinite(value):
+                raise invalid(source, name, f"must be finite, got {value!r}")
         low, high = self.options.theta_range
         if not low - 1e-9 <= theta <= high + 1e-9:
-            raise invalid("grasp", "theta", f"outside [{low:.3f}, {high:.3f}]")
+            raise invalid(source, "theta", f"{theta:.4f} is outside [{low:.4f}, {high:.4f}]")
+        limit = self.options.alpha_range if face == "round" else 0.0
+        if abs(alpha) > limit + 1e-9:
+            raise invalid(source, "alpha", f"{alpha:.4f} is outside [{-limit:.4f}, {limit:.4f}] for face '{face}'")
+        low, high = self.s_range(face, theta, alpha)
+        if not low - 1e-9 <= s <= high + 1e-9:
+            raise invalid(source, "s", f"{s:.4f} m is outside the chord [{low:.4f}, {high:.4f}] at theta {theta:.4f}")
+
+    def grasp(self, face: str, theta: float, s: float, alpha: float = 0.0) -> Grasp:
+        """The grasp with these parameters (checked by `check`)."""
+        self.check(face, theta, s, alpha)
         side = self._side(face, alpha)
         n, u = side.normal, side.up
         approach = -(np.cos(theta) * n + np.sin(theta) * u)
         along = np.sin(theta) * n - np.cos(theta) * u  # in the side plane, perpendicular to the approach
-        s = float(np.clip(s, *_chord(side, theta, self.depth, 0.5 * self.gripper.pad_height)))
+        s = float(np.clip(s, *_chord(side, theta, self.depth, 0.5 * self.gripper.pad_height)))  # within 1e-9
         centre = self.object.pose[:3, 3] - (_support(side, theta) - self.depth) * approach + s * along
         pose = np.eye(4)
         closing = np.cross(n, u)

@@ -14,12 +14,15 @@ import numpy as np
 
 from . import _core
 from .errors import invalid
-from .grasps import FETCH_GRIPPER_LINKS, Grasp, GraspOptions, GraspSampler, Gripper
+from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
 from .robot import robot_by_name
 from .scene import Scene
 from .solvers import PlanResult
 
 METHODS = ("ours", "rrt_connect", "fixed_goal", "vg_single", "vg_multi")
+# TrajOpt statuses that reject a grasp pose before any optimisation: the gripper would hit an
+# obstacle there, or IK cannot reach it. The sampler draws again instead (PlannerOptions.grasp_draws).
+REJECTED_GRASP = ("invalid_goal", "unreachable_goal")
 
 
 @dataclass(frozen=True)
@@ -29,7 +32,7 @@ class PlannerOptions:
     mu_max: float = 1e-3  # Final constraint tolerance: every answer violates no constraint by more.
     mu0_factor: float = 100.0  # mu0 = mu0_factor * mu_max: the relaxed tolerance of the first iterations.
     mu_decay: float = 0.1  # mu is multiplied by this at each commitment step, down to mu_max.
-    max_iterations: int = 20  # MaxIters: TrajOpt runs towards sampled grasps (refinements not counted).
+    max_iterations: int = 15  # MaxIters: TrajOpt runs towards sampled grasps (refinements, rejections not counted).
     waypoints: int = 25  # N0: waypoints over the whole horizon.
     commit_fraction: float = 0.2  # Share of the current horizon's waypoints committed per commitment step.
     max_committed: float = 0.4  # Upper bound on committed waypoints, as a share of N0.
@@ -39,9 +42,10 @@ class PlannerOptions:
     rrt_time_limit: float = 2.0  # RRT-Connect baseline: its own planning budget (s), within time_limit.
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
-    relaxed_stop: bool = True  # Runs at mu > mu_max stop once within mu, not polishing the cost.
+    relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
     batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
     workers: int = 1  # Processes evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
+    grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
 
     def validate(self) -> "PlannerOptions":
         checks = {
@@ -59,6 +63,7 @@ class PlannerOptions:
             "trajopt_iterations": isinstance(self.trajopt_iterations, int) and self.trajopt_iterations >= 1,
             "batch": isinstance(self.batch, int) and self.batch >= 1,
             "workers": isinstance(self.workers, int) and 1 <= self.workers <= 64,
+            "grasp_draws": isinstance(self.grasp_draws, int) and 1 <= self.grasp_draws <= 1000,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -219,7 +224,7 @@ class _Query:
                 **state,
             }
         )
-        if self.recording is not None:
+        if self.recording is not None and kind != "rejected":  # a rejected grasp has no trajectory
             self.recording.log_attempt(iteration, kind, result.trajectory, result.success, result.cost)
 
 
@@ -272,13 +277,6 @@ def plan(
     return _finish(query, method, seed, trajectory, grasp, status, message)
 
 
-def scene_gripper(scene: Scene) -> Gripper:
-    """The gripper of the scene's robot (Fetch's parallel gripper)."""
-    if scene.robot_name != "fetch":
-        raise invalid(scene.source or scene.name, "robot", "grasp planning knows the Fetch gripper only")
-    return Gripper.from_robot(scene.robot, *FETCH_GRIPPER_LINKS)
-
-
 def _finish(query: _Query, method, seed, trajectory, grasp, status, message) -> PlanResult:
     success = trajectory is not None
     scene = query.scene
@@ -290,7 +288,8 @@ def _finish(query: _Query, method, seed, trajectory, grasp, status, message) -> 
     details = {
         "target": query.target,
         "grasp": None if grasp is None else {**grasp.to_dict(), "parameters": grasp.parameters},
-        "trajopt_runs": sum(1 for r in query.runs if r["kind"] != "rrt_connect"),
+        "trajopt_runs": sum(1 for r in query.runs if r["kind"] in ("outer", "refinement")),
+        "rejected_grasps": sum(1 for r in query.runs if r["kind"] == "rejected"),
         "iterations": query.runs,
         "options": _options_dict(query.options),
     }
@@ -313,13 +312,36 @@ def _sample(query: _Query, iteration: int, start_group: np.ndarray) -> Grasp:
     return grasp
 
 
+def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance: float, waypoints: int, **state):
+    """(grasp, outcome) per iteration: TrajOpt from `start_group` to a random grasp. A grasp that
+    TrajOpt rejects before optimising is logged as "rejected" and redrawn, up to grasp_draws draws
+    per iteration, so MaxIters counts runs that optimised. Draws happen in iteration order, round
+    by round, so the answer does not depend on how many workers run the batch."""
+    pending, chosen = list(iterations), {}
+    for draw in range(query.options.grasp_draws):
+        grasps = [_sample(query, iteration, start_group) for iteration in pending]
+        outcomes = query.trajopt([_Run(start_group, grasp.pose, None, tolerance, waypoints) for grasp in grasps])
+        redraw = []
+        for iteration, grasp, outcome in zip(pending, grasps, outcomes, strict=True):
+            if outcome.status in REJECTED_GRASP and draw + 1 < query.options.grasp_draws:
+                query.log(iteration, "rejected", grasp, outcome, **state)
+                redraw.append(iteration)
+            else:
+                chosen[iteration] = (grasp, outcome)
+        pending = redraw
+        if not pending:
+            break
+    return [chosen[iteration] for iteration in iterations]
+
+
 def _variable_goal(query: _Query, grasps: int):
     """Variable Goal baselines: TrajOpt at mu_max to `grasps` random grasps; the cheapest success wins."""
     start = query.scene.start[query.joints]
-    sampled = [_sample(query, iteration, start) for iteration in range(grasps)]
-    runs = [_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints) for grasp in sampled]
     best = None
-    for iteration, (grasp, result) in enumerate(zip(sampled, query.trajopt(runs), strict=True)):
+    options = query.options
+    for iteration, (grasp, result) in enumerate(
+        _sampled_runs(query, range(grasps), start, options.mu_max, options.waypoints)
+    ):
         query.log(iteration, "outer", grasp, result)
         if result.success and (best is None or result.cost < best[0].cost):
             best = (result, grasp)
@@ -341,14 +363,27 @@ def _fixed_goal(query: _Query):
 
 
 def _rrt_connect(query: _Query):
-    """RRT-Connect baseline: one random grasp, its collision-free IK solutions as the goal set."""
+    """RRT-Connect baseline: one random grasp, its collision-free IK solutions as the goal set (a
+    grasp without any is redrawn, up to grasp_draws draws)."""
     scene, model = query.scene, query.scene.collision_model
-    grasp = _sample(query, 0, scene.start[query.joints])
-    ik = _core.IkOptions()
-    ik.seed = int(query.rng.integers(2**31))
-    ik.time_limit = min(0.5, max(query.remaining(), 1e-3))
-    solutions = _core.solveIk(scene.robot, query.joints, query.link, grasp.pose, scene.start, ik).solutions
-    goals = [np.asarray(q)[query.joints] for q in solutions if not model.inCollision(q)]
+    for _ in range(query.options.grasp_draws):
+        grasp = _sample(query, 0, scene.start[query.joints])
+        ik = _core.IkOptions()
+        ik.seed = int(query.rng.integers(2**31))
+        ik.time_limit = min(0.5, max(query.remaining(), 1e-3))
+        solutions = _core.solveIk(scene.robot, query.joints, query.link, grasp.pose, scene.start, ik).solutions
+        goals = [np.asarray(q)[query.joints] for q in solutions if not model.inCollision(q)]
+        if goals or query.remaining() <= 0:
+            break
+        query.runs.append(
+            {
+                "iteration": 0,
+                "kind": "rejected",
+                "grasp": grasp.parameters,
+                "success": False,
+                "status": "grasp_unreachable",
+            }
+        )
     if not goals:
         return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
     options = _core.RrtConnectOptions()
@@ -394,10 +429,10 @@ def _ours(query: _Query):
             break
         state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
         iterations = range(first, min(first + options.batch, options.max_iterations))
-        grasps = [_sample(query, iteration, committed[-1]) for iteration in iterations]
-        results = query.trajopt([_Run(committed[-1], grasp.pose, None, mu, horizon) for grasp in grasps])
         refine = []
-        for iteration, grasp, result in zip(iterations, grasps, results, strict=True):
+        for iteration, (grasp, result) in zip(
+            iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, **state), strict=True
+        ):
             successes += int(result.success)
             query.log(iteration, "outer", grasp, result, s=successes, **state)
             if result.success:

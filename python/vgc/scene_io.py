@@ -8,7 +8,8 @@ import numpy as np
 import yaml
 
 from ._fields import Fields, brief
-from .errors import invalid
+from .errors import InvalidInputError, invalid
+from .grasps import GraspSampler, scene_gripper
 from .robot import RobotModel, load_robot, robot_by_name
 from .scene import DIMENSION_COUNT, OBJECT_TYPES, Scene, SceneObject, pose_matrix, quaternion_from_rotation
 
@@ -240,7 +241,20 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
     )
     if scene.target is not None and scene.target not in {o.id for o in objects}:
         raise fields.error("target", f"unknown object '{scene.target}'")
+    if fixed_grasp is not None:
+        _check_fixed_grasp(scene, fixed_grasp, fields)
     return scene
+
+
+def _check_fixed_grasp(scene: Scene, grasp: dict, fields: Fields) -> None:
+    """A hand-chosen grasp must be one the sampler (with default options) could draw on the target."""
+    if scene.target is None:
+        raise fields.error("fixed_grasp", "needs the scene's target")
+    sampler = GraspSampler(scene, scene.target, scene_gripper(scene))
+    try:
+        sampler.check(grasp["face"], grasp["theta"], grasp["s"], grasp["alpha"])
+    except InvalidInputError as error:
+        raise fields.error(f"fixed_grasp.{error.field}", str(error).split(": ", 2)[-1]) from None
 
 
 def _read_fixed_grasp(entry: dict, fields: Fields) -> dict:

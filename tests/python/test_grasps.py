@@ -154,7 +154,15 @@ def test_bad_grasp_parameters_are_named(fetch, gripper):
     assert error.value.field == "theta"
     with pytest.raises(vgc.InvalidInputError) as error:
         sampler.grasp("front", float("nan"), 0.0)
-    assert error.value.field == "parameters"
+    assert error.value.field == "theta"
+    low, high = sampler.s_range("front", 0.3)
+    for s in (low - 1e-3, high + 1e-3):
+        with pytest.raises(vgc.InvalidInputError) as error:
+            sampler.grasp("front", 0.3, s)
+        assert error.value.field == "s"
+    with pytest.raises(vgc.InvalidInputError) as error:
+        sampler.grasp("front", 0.3, 0.0, 0.1)
+    assert error.value.field == "alpha"
     with pytest.raises(vgc.InvalidInputError) as error:
         GraspSampler(scene_with(fetch, "box", (0.06, 0.06, 0.06)), "missing", gripper)
     assert error.value.field == "target"

@@ -12,7 +12,7 @@ import vgc
 from reference import mesh_penetrations
 from test_recording import read
 from vgc import _core
-from vgc.planner import METHODS, PlannerOptions, plan, planner_options
+from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, plan, planner_options
 from vgc.recording import Recording
 
 SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
@@ -89,6 +89,34 @@ def test_commitment_follows_the_papers_schedule(ours, name):
     assert len(outer) == options.max_iterations
     best = min((r["cost"] for r in refinements if r["success"]), default=None)
     assert result.cost == pytest.approx(best)
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_rejected_grasps_are_drawn_again(ours, name):
+    """A grasp TrajOpt rejects before optimising is redrawn, at most grasp_draws - 1 times per
+    iteration, so every one of the MaxIters outer iterations ends in one outer run."""
+    options = PlannerOptions()
+    records = ours[name].details["iterations"]
+    rejected = [r for r in records if r["kind"] == "rejected"]
+    assert all(r["status"] in REJECTED_GRASP and r["sqp_iterations"] == 0 for r in rejected)
+    assert ours[name].details["rejected_grasps"] == len(rejected)
+    outer = [r for r in records if r["kind"] == "outer"]
+    assert [r["iteration"] for r in outer] == list(range(options.max_iterations))
+    for run in outer:
+        redrawn = sum(1 for r in rejected if r["iteration"] == run["iteration"])
+        assert redrawn < options.grasp_draws
+        assert run["status"] not in REJECTED_GRASP or redrawn == options.grasp_draws - 1
+
+
+def test_one_draw_per_grasp_is_the_papers_loop():
+    """With grasp_draws = 1 a rejected grasp uses up its iteration, as in the paper; on Box Table,
+    whose target stands behind another box, some do."""
+    options = planner_options(grasp_draws=1, max_iterations=8)
+    result = plan(vgc.load_scene("box_table"), method="ours", seed=0, options=options)
+    records = result.details["iterations"]
+    assert not any(r["kind"] == "rejected" for r in records)
+    assert [r["iteration"] for r in records if r["kind"] == "outer"] == list(range(8))
+    assert any(r["status"] in REJECTED_GRASP for r in records)
 
 
 @pytest.mark.parametrize("method", [m for m in METHODS if m != "ours"])
@@ -179,7 +207,7 @@ def test_a_plan_is_recorded_step_by_step(tmp_path):
     columns = read(path)
     runs = result.details["iterations"]
     attempts = {entity for entity in columns if entity.startswith("/attempts/")}
-    assert len(attempts) == len(runs)
+    assert len(attempts) == sum(1 for run in runs if run["kind"] != "rejected")  # rejections have no path
     grasps = {entity for entity in columns if entity.startswith("/grasps/")}
     assert len(grasps) == PlannerOptions().max_iterations
     assert "/motion/robot" in " ".join(columns) and "/result/path" in columns
@@ -212,7 +240,9 @@ def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
         objects = [*scene.objects, shell]
     result = plan(dataclasses.replace(scene, objects=objects), method="ours", seed=0)
     assert not result.success and result.status == "no_solution"
-    assert result.planning_time_s < 2.0, result.planning_time_s
+    # Every grasp is rejected before optimising (the quick checks), each iteration after its draws.
+    assert all(r["sqp_iterations"] == 0 for r in result.details["iterations"])
+    assert result.details["rejected_grasps"] == PlannerOptions().max_iterations * (PlannerOptions().grasp_draws - 1)
     statuses = {r["status"] for r in result.details["iterations"]}
     assert statuses == {"unreachable_goal" if case == "out of reach" else "invalid_goal"}
 

@@ -87,7 +87,31 @@ BAD_SCENES = [
     (lambda d: d.update(robot="pr2"), "robot"),
     (lambda d: d.update(group="legs"), "group"),
     (lambda d: d.update(vgc_scene=7), "vgc_scene"),
+    *[
+        (lambda d, grasp=grasp: with_fixed_grasp(d, grasp), f"fixed_grasp.{field}" if field else "fixed_grasp")
+        for grasp, field in [
+            ({"face": "back", "theta": 0.0, "s": 0.0}, "face"),
+            ({"face": "front", "theta": 2.0, "s": 0.0}, "theta"),
+            ({"face": "front", "theta": 0.5, "s": 0.2}, "s"),
+            ({"face": "front", "theta": 0.0, "s": 0.0, "alpha": 0.3}, "alpha"),
+            ({"face": "front", "theta": 0.0, "s": 0.0, "grip": 1}, "grip"),
+        ]
+    ],
+    (lambda d: with_fixed_grasp(d, {"face": "front", "theta": 0.0, "s": 0.0}).pop("target"), "fixed_grasp"),
 ]
+
+
+def with_fixed_grasp(data, grasp):
+    """A target narrow enough to grasp, with a hand-chosen grasp."""
+    data["objects"][0]["dimensions"] = [0.06, 0.06, 0.06]
+    data["fixed_grasp"] = grasp
+    return data
+
+
+def test_a_fixed_grasp_the_sampler_could_draw_loads(tmp_path):
+    grasp = {"face": "left", "theta": 0.7, "s": 0.005}
+    scene = vgc.load_scene(write(tmp_path, with_fixed_grasp(base_scene(), grasp)))
+    assert scene.fixed_grasp == {**grasp, "alpha": 0.0}
 
 
 @pytest.mark.parametrize(("mutate", "field"), BAD_SCENES)
