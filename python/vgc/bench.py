@@ -31,6 +31,7 @@ class Trial:
     time_limit: float
     request: str | None = None
     target: str | None = None
+    options: tuple = ()  # (PlannerOptions field, value) pairs over the defaults; "grasp.<field>" for GraspOptions
 
     @property
     def key(self) -> tuple:
@@ -78,31 +79,49 @@ def _mbm_tasks(folder: Path, per_scenario: int | None) -> list[dict]:
     return tasks
 
 
-def make_trials(scenes: list[dict], methods: list[str], trials: int, time_limit: float, seed: int = 0) -> list[Trial]:
-    """Every scene x method x trial; trial i runs with seed `seed + i`, whatever runs it."""
+def make_trials(
+    scenes: list[dict], methods: list[str], trials: int, time_limit: float, seed: int = 0, options: dict | None = None
+) -> list[Trial]:
+    """Every scene x method x trial; trial i runs with seed `seed + i`, whatever runs it. `options`
+    override PlannerOptions fields (`grasp.<field>` for GraspOptions), checked here."""
     from .planner import METHODS
 
+    overrides = tuple(sorted((options or {}).items()))
+    trial_options(overrides, time_limit)
     for method in methods:
         if method not in METHODS:
             raise invalid("bench", "methods", f"unknown method '{method}' (one of {', '.join(METHODS)})")
     if trials < 1:
         raise invalid("bench", "trials", "must be at least 1")
     return [
-        Trial(s["scene"], s["label"], m, i, seed + i, time_limit, s.get("request"), s.get("target"))
+        Trial(s["scene"], s["label"], m, i, seed + i, time_limit, s.get("request"), s.get("target"), overrides)
         for s in scenes
         for m in methods
         for i in range(trials)
     ]
 
 
+def trial_options(overrides: tuple, time_limit: float):
+    """The PlannerOptions of a trial: the defaults, its time limit and its overrides."""
+    from .planner import planner_options
+
+    fields = {"time_limit": time_limit}
+    for name, value in overrides:
+        if name.startswith("grasp."):
+            fields.setdefault("grasp", {})[name[len("grasp.") :]] = value
+        else:
+            fields[name] = value
+    return planner_options(**fields)
+
+
 def run_trial(trial: Trial) -> dict:
     """Plans one trial; the record is the result contract plus the trial's identity and where it ran."""
     from . import __version__
-    from .planner import plan, planner_options
+    from .planner import plan
     from .scene_io import load_scene
 
     scene = load_scene(trial.scene, trial.request)
-    result = plan(scene, trial.target, trial.method, trial.seed, planner_options(time_limit=trial.time_limit))
+    result = plan(scene, trial.target, trial.method, trial.seed, trial_options(trial.options, trial.time_limit))
     return {
         **result.to_json(),
         "label": trial.label,
@@ -138,6 +157,11 @@ def record_key(record: dict) -> tuple:
     return (record["label"], record["method"], record["trial"])
 
 
+def _spec_options(record: dict) -> tuple:
+    spec = record.get("trial_spec", {})
+    return tuple(tuple(pair) for pair in spec.get("options", [])), spec.get("time_limit")
+
+
 def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, progress: bool = True) -> list[dict]:
     """Runs the trials not yet in `out` and returns every record. Each finished trial is appended
     (and flushed to disk) at once, so an interrupted sweep loses none. `scheduler` (a Dask
@@ -145,7 +169,12 @@ def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, 
     `workers` local processes (0: one per core)."""
     out.mkdir(parents=True, exist_ok=True)
     records = load_records(out)
-    done = {record_key(r) for r in records}
+    done = {record_key(r): r for r in records}
+    for trial in trials:
+        if trial.key in done and _spec_options(done[trial.key]) != (trial.options, trial.time_limit):
+            raise invalid(
+                str(out), "trials", f"{trial.key} was run with other options or time limit: use another --out folder"
+            )
     pending = [t for t in trials if t.key not in done]
     bar = _Progress(len(trials), len(trials) - len(pending), records, enabled=progress)
     with (out / TRIALS_FILE).open("a") as sink:

@@ -5,6 +5,8 @@ import json
 import sys
 from pathlib import Path
 
+import yaml
+
 from .errors import VgcError, invalid
 from .planner import METHODS, PlannerOptions, plan
 from .scene_io import builtin_scene_names, load_request, load_scene
@@ -90,7 +92,7 @@ def _bench(args) -> int:
     if args.executor == "dask" and not args.scheduler:
         raise invalid("bench", "scheduler", "--executor dask needs --scheduler ADDRESS")
     scenes = [scene for spec in args.scenes for scene in scene_set(spec)]
-    trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed)
+    trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed, _option_values(args.option))
     scheduler = args.scheduler if args.executor == "dask" else None
     records = run_sweep(trials, Path(args.out), args.workers, scheduler, progress=not args.quiet)
     keys = {t.key for t in trials}
@@ -98,6 +100,20 @@ def _bench(args) -> int:
     successes = sum(bool(r["success"]) for r in finished)
     print(f"{len(finished)} trials in {args.out}, {successes} successes; summary: vgc report {args.out}")
     return 0
+
+
+def _option_values(pairs: list[str]) -> dict:
+    """NAME=VALUE pairs, each VALUE read as a YAML scalar (10, 0.5, true, [0, 1.2])."""
+    values = {}
+    for pair in pairs:
+        name, equals, text = pair.partition("=")
+        if not equals or not name:
+            raise invalid("bench", "option", f"'{pair}' is not NAME=VALUE")
+        try:
+            values[name] = yaml.safe_load(text)
+        except yaml.YAMLError as error:
+            raise invalid("bench", f"option {name}", f"unreadable value '{text}': {error}") from None
+    return values
 
 
 def _report(args) -> int:
@@ -175,6 +191,13 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--executor", choices=("local", "dask"), default="local")
     bench.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
     bench.add_argument("--out", required=True, help="folder for trials.jsonl (rerun to resume)")
+    bench.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a PlannerOptions field (grasp.NAME for GraspOptions) over its default; repeatable",
+    )
     bench.add_argument("--quiet", action="store_true", help="no progress bar")
     bench.set_defaults(run=_bench)
     report = commands.add_parser("report", help="tables and plots from a bench folder")

@@ -478,6 +478,12 @@ def _best_or_failure(query: _Query, best):
 def planner_options(**overrides) -> PlannerOptions:
     """PlannerOptions with some fields replaced (grasp options by a dict under 'grasp')."""
     grasp = overrides.pop("grasp", None)
+    for name in overrides:
+        if name not in PlannerOptions.__dataclass_fields__:
+            raise invalid("PlannerOptions", name, "no such option")
+    for name in grasp or {}:
+        if name not in GraspOptions.__dataclass_fields__:
+            raise invalid("GraspOptions", name, "no such option")
     options = replace(PlannerOptions(), **overrides)
     if grasp is not None:
         options = replace(options, grasp=replace(options.grasp, **grasp))

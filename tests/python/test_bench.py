@@ -66,6 +66,23 @@ def test_an_interrupted_sweep_resumes_without_losing_or_repeating_a_trial(tmp_pa
     assert len(keys) == 6 and len(set(keys)) == 6
 
 
+def test_trials_run_with_their_options_and_a_folder_keeps_one_set(tmp_path):
+    options = {"grasp_draws": 1, "grasp.clearance": 0.005}
+    trials = make_trials(scene_set("cylinder_2"), ["vg_single"], trials=1, time_limit=30.0, options=options)
+    (record,) = run_sweep(trials, tmp_path, workers=1, progress=False)
+    assert record["options"]["grasp_draws"] == 1
+    assert record["options"]["grasp"]["clearance"] == 0.005
+    resumed = run_sweep(trials, tmp_path, workers=1, progress=False)  # nothing left to run
+    assert resumed == [json.loads(json.dumps(record))]
+    others = make_trials(scene_set("cylinder_2"), ["vg_single"], trials=1, time_limit=30.0)
+    with pytest.raises(vgc.InvalidInputError) as error:
+        run_sweep(others, tmp_path, workers=1, progress=False)
+    assert error.value.field == "trials"
+    with pytest.raises(vgc.InvalidInputError) as error:
+        make_trials(scene_set("cylinder_2"), ["vg_single"], trials=1, time_limit=30.0, options={"grasp.bogus": 1})
+    assert error.value.field == "bogus"
+
+
 def synthetic(label, method, outcomes):
     return [
         {"label": label, "method": method, "trial": i, "success": ok, "cost": cost, "planning_time_s": seconds}
