@@ -23,6 +23,24 @@ SCENARIOS = ("table_pick_fetch", "bookshelf_small_fetch", "box_fetch", "cage_fet
 METHODS = (("rrt_connect", "straight"), ("trajopt", "straight"), ("trajopt", "rrt_connect"))
 
 
+def collision_free_problems(scenario: str, count: int):
+    """The scenario's first `count` tasks whose joint goal is collision-free for vgc's model, as
+    (task, scene, goal in group order)."""
+    tasks = [t for t in json.loads((SHARED / "tasks.json").read_text()) if t["scenario"] == scenario]
+    chosen = 0
+    for task in tasks:
+        if chosen == count:
+            return
+        scene = vgc.load_scene(SHARED / task["scene"], SHARED / task["request"])
+        goal = joint_goal(scene, load_request(SHARED / task["request"], scene.robot).goal)
+        full = scene.start.copy()
+        full[list(scene.robot.group(scene.group))] = goal
+        if scene.collision_model.inCollision(full):
+            continue
+        chosen += 1
+        yield task, scene, goal
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--problems", type=int, default=10)
@@ -31,21 +49,10 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
-    tasks = json.loads((SHARED / "tasks.json").read_text())
     runs = []
     started = time.perf_counter()
     for scenario in SCENARIOS:
-        chosen = 0
-        for task in (t for t in tasks if t["scenario"] == scenario):
-            if chosen == args.problems:
-                break
-            scene = vgc.load_scene(SHARED / task["scene"], SHARED / task["request"])
-            goal = joint_goal(scene, load_request(SHARED / task["request"], scene.robot).goal)
-            full = scene.start.copy()
-            full[list(scene.robot.group(scene.group))] = goal
-            if scene.collision_model.inCollision(full):
-                continue
-            chosen += 1
+        for task, scene, goal in collision_free_problems(scenario, args.problems):
             for solver, initial in METHODS:
                 result = solve(scene, goal, solver, args.seed, args.waypoints, args.time_limit, initial=initial)
                 runs.append(
