@@ -17,12 +17,13 @@ from .errors import invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
 from .robot import robot_by_name
 from .scene import Scene
-from .solvers import PlanResult
+from .solvers import PlanResult, resample
 
 METHODS = ("ours", "rrt_connect", "fixed_goal", "vg_single", "vg_multi")
 # TrajOpt statuses that reject a grasp pose before any optimisation: the gripper would hit an
 # obstacle there, or IK cannot reach it. The sampler draws again instead (PlannerOptions.grasp_draws).
 REJECTED_GRASP = ("invalid_goal", "unreachable_goal")
+INITIALISATIONS = ("straight", "rrt_connect")
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,7 @@ class PlannerOptions:
     batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
     workers: int = 1  # Processes evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
     grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
+    initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
 
     def validate(self) -> "PlannerOptions":
         checks = {
@@ -64,6 +66,7 @@ class PlannerOptions:
             "batch": isinstance(self.batch, int) and self.batch >= 1,
             "workers": isinstance(self.workers, int) and 1 <= self.workers <= 64,
             "grasp_draws": isinstance(self.grasp_draws, int) and 1 <= self.grasp_draws <= 1000,
+            "initialisation": self.initialisation in INITIALISATIONS,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -81,6 +84,7 @@ class _Run:
     initial: np.ndarray | None
     tolerance: float
     waypoints: int
+    seed: int = 0  # of the RRT-Connect initialisation, drawn by the query so workers do not matter
 
 
 @dataclass(frozen=True)
@@ -94,6 +98,7 @@ class _Outcome:
     iterations: int
     solve_time: float
     constraint_violation: float
+    initial: str = "straight"  # what TrajOpt started from: "straight", "rrt_connect" or "given"
 
 
 @dataclass(frozen=True)
@@ -124,20 +129,25 @@ class _Solver:
             object.__setattr__(self, key, value)
 
     def run(self, run: _Run, deadline: float) -> _Outcome:
-        """One TrajOpt run, stopped at `deadline` (time.time()); none at all once it has passed."""
-        time_limit = deadline - time.time()
-        if time_limit <= 0:
+        """One TrajOpt run (after its RRT-Connect initialisation, if any), stopped at `deadline`
+        (time.time()); none at all once it has passed. Its time counts both."""
+        started = time.perf_counter()
+        if deadline - time.time() <= 0:
             return _Outcome(False, "time_limit", np.zeros((0, len(self.joints))), 0.0, 0, 0.0, 0.0)
+        start = self.scene.start.copy()
+        start[self.joints] = run.start_group
+        initial = run.initial
+        if initial is None and self.options.initialisation == "rrt_connect":
+            initial = self.rrt_path(start, run, deadline)
+        source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
         options = _core.TrajOptOptions()
         options.safety_distance = self.options.safety_distance
         options.object_safety_distance = {self.target_index: 0.5 * self.clearance}
         options.max_iterations = self.options.trajopt_iterations
-        options.time_limit = time_limit
+        options.time_limit = max(deadline - time.time(), 1e-3)
         options.stop_at_tolerance = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
-        start = self.scene.start.copy()
-        start[self.joints] = run.start_group
         goal = _core.TrajOptGoal.poseGoal(self.link, run.pose)
-        initial = np.zeros((0, 0)) if run.initial is None else run.initial
+        initial = np.zeros((0, 0)) if initial is None else initial
         result = _core.solveTrajOpt(
             self.scene.collision_model, self.joints, start, goal, initial, run.tolerance, run.waypoints, options
         )
@@ -147,9 +157,43 @@ class _Solver:
             np.asarray(result.trajectory),
             float(result.cost),
             int(result.iterations),
-            float(result.solve_time),
+            time.perf_counter() - started,
             float(result.constraint_violation),
+            source,
         )
+
+    def rrt_path(self, start: np.ndarray, run: _Run, deadline: float) -> np.ndarray | None:
+        """An RRT-Connect path from `start` to a collision-free IK solution of the run's pose,
+        resampled to its waypoints; None where there is none (TrajOpt then starts from the
+        straight line, and rejects the grasp if it must)."""
+        goals = collision_free_ik(self.scene, self.joints, self.link, run.pose, start, run.seed, deadline - time.time())
+        if not goals:
+            return None
+        budget = min(self.options.rrt_time_limit, deadline - time.time())
+        path = _core.planRrtConnect(
+            self.scene.collision_model, self.joints, start, goals, _rrt_options(run.seed, budget, run.waypoints)
+        )
+        return resample(np.asarray(path.trajectory), run.waypoints) if path.success else None
+
+
+def collision_free_ik(
+    scene: Scene, joints: list, link: int, pose: np.ndarray, start: np.ndarray, seed: int, time_limit: float
+) -> list[np.ndarray]:
+    """Group configurations that put `link` at `pose` without any collision (IK seeded with
+    `seed`, at most 0.5 s or `time_limit`)."""
+    ik = _core.IkOptions()
+    ik.seed = seed
+    ik.time_limit = min(0.5, max(time_limit, 1e-3))
+    solutions = _core.solveIk(scene.robot, joints, link, pose, start, ik).solutions
+    return [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
+
+
+def _rrt_options(seed: int, time_limit: float, waypoints: int) -> _core.RrtConnectOptions:
+    options = _core.RrtConnectOptions()
+    options.seed = seed
+    options.time_limit = max(time_limit, 1e-3)
+    options.waypoints = waypoints
+    return options
 
 
 _worker_solver: _Solver | None = None
@@ -221,6 +265,7 @@ class _Query:
                 "sqp_iterations": result.iterations,
                 "solve_time_s": result.solve_time,
                 "constraint_violation": result.constraint_violation,
+                "initial": result.initial,
                 **state,
             }
         )
@@ -320,7 +365,8 @@ def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance:
     pending, chosen = list(iterations), {}
     for draw in range(query.options.grasp_draws):
         grasps = [_sample(query, iteration, start_group) for iteration in pending]
-        outcomes = query.trajopt([_Run(start_group, grasp.pose, None, tolerance, waypoints) for grasp in grasps])
+        runs = [_Run(start_group, g.pose, None, tolerance, waypoints, _run_seed(query)) for g in grasps]
+        outcomes = query.trajopt(runs)
         redraw = []
         for iteration, grasp, outcome in zip(pending, grasps, outcomes, strict=True):
             if outcome.status in REJECTED_GRASP and draw + 1 < query.options.grasp_draws:
@@ -332,6 +378,12 @@ def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance:
         if not pending:
             break
     return [chosen[iteration] for iteration in iterations]
+
+
+def _run_seed(query: _Query) -> int:
+    """A seed for the run's RRT-Connect initialisation; none is drawn for straight lines, which
+    keeps their random stream as it was."""
+    return int(query.rng.integers(2**31)) if query.options.initialisation == "rrt_connect" else 0
 
 
 def _variable_goal(query: _Query, grasps: int):
@@ -357,7 +409,9 @@ def _fixed_goal(query: _Query):
     grasp = query.facing(start, query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
     if query.recording is not None:
         query.recording.log_grasp(0, grasp)
-    (result,) = query.trajopt([_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints)])
+    (result,) = query.trajopt(
+        [_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints, _run_seed(query))]
+    )
     query.log(0, "outer", grasp, result)
     return _best_or_failure(query, (result, grasp) if result.success else None)
 
@@ -368,11 +422,8 @@ def _rrt_connect(query: _Query):
     scene, model = query.scene, query.scene.collision_model
     for _ in range(query.options.grasp_draws):
         grasp = _sample(query, 0, scene.start[query.joints])
-        ik = _core.IkOptions()
-        ik.seed = int(query.rng.integers(2**31))
-        ik.time_limit = min(0.5, max(query.remaining(), 1e-3))
-        solutions = _core.solveIk(scene.robot, query.joints, query.link, grasp.pose, scene.start, ik).solutions
-        goals = [np.asarray(q)[query.joints] for q in solutions if not model.inCollision(q)]
+        seed = int(query.rng.integers(2**31))
+        goals = collision_free_ik(scene, query.joints, query.link, grasp.pose, scene.start, seed, query.remaining())
         if goals or query.remaining() <= 0:
             break
         query.runs.append(
@@ -386,10 +437,9 @@ def _rrt_connect(query: _Query):
         )
     if not goals:
         return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
-    options = _core.RrtConnectOptions()
-    options.seed = int(query.rng.integers(2**31))
-    options.time_limit = max(min(query.options.rrt_time_limit, query.remaining()), 1e-3)
-    options.waypoints = query.options.waypoints
+    options = _rrt_options(
+        int(query.rng.integers(2**31)), min(query.options.rrt_time_limit, query.remaining()), query.options.waypoints
+    )
     result = _core.planRrtConnect(model, query.joints, scene.start, goals, options)
     query.runs.append(
         {

@@ -186,6 +186,8 @@ def test_bad_input_is_named():
         (dict(options=dataclasses.replace(PlannerOptions(), mu_max=float("nan"))), "mu_max"),
         (dict(options=dataclasses.replace(PlannerOptions(), waypoints=2)), "waypoints"),
         (dict(options=dataclasses.replace(PlannerOptions(), commit_fraction=1.5)), "commit_fraction"),
+        (dict(options=dataclasses.replace(PlannerOptions(), initialisation="spline")), "initialisation"),
+        (dict(options=dataclasses.replace(PlannerOptions(), grasp_draws=0)), "grasp_draws"),
     ]
     for kwargs, field in cases:
         with pytest.raises(vgc.InvalidInputError) as error:
@@ -197,6 +199,22 @@ def test_bad_input_is_named():
     with pytest.raises(vgc.InvalidInputError) as error:
         plan(dataclasses.replace(scene, fixed_grasp=None), method="fixed_goal")
     assert error.value.field == "fixed_grasp"
+
+
+def test_rrt_connect_initialisation_gives_valid_seeded_plans(shared):
+    """With initialisation="rrt_connect" TrajOpt starts from an RRT-Connect path to an IK solution
+    of each grasp; the answer is valid and the same for the same seed."""
+    scene = vgc.load_scene("cylinder_2")
+    options = planner_options(initialisation="rrt_connect")
+    first = plan(scene, method="vg_multi", seed=1, options=options)
+    assert first.success, first.message
+    assert_valid(first, shared)
+    outer = [r for r in first.details["iterations"] if r["kind"] == "outer"]
+    assert "rrt_connect" in {r["initial"] for r in outer}  # straight where no path was found
+    again = plan(scene, method="vg_multi", seed=1, options=options)
+    assert np.array_equal(np.asarray(first.trajectory), np.asarray(again.trajectory))
+    straight = plan(scene, method="vg_multi", seed=1)
+    assert {r["initial"] for r in straight.details["iterations"] if r["kind"] == "outer"} == {"straight"}
 
 
 def test_a_plan_is_recorded_step_by_step(tmp_path):
