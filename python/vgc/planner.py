@@ -48,6 +48,7 @@ class PlannerOptions:
     workers: int = 1  # Processes evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
     grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
+    refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
 
     def validate(self) -> "PlannerOptions":
         checks = {
@@ -489,12 +490,17 @@ def _ours(query: _Query):
                 pending.append((result, grasp))
                 if mu <= options.mu_max * (1 + 1e-9):
                     refine.append((iteration, grasp, result))
-        # Refinement: the committed waypoints joined to each solution, optimised over the whole horizon.
-        joined = [
-            _Run(committed[0], g.pose, np.vstack([committed[:-1], r.trajectory]), options.mu_max, options.waypoints)
-            for _, g, r in refine
+        # Refinement: the committed waypoints joined to each solution, optimised over the whole horizon
+        # (and with refine_from_start, the same grasp afresh from the start).
+        full = (options.mu_max, options.waypoints)
+        runs = [
+            (entry, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
+            for entry in refine
         ]
-        for (iteration, grasp, _), refined in zip(refine, query.trajopt(joined) if joined else [], strict=True):
+        if options.refine_from_start:
+            runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _run_seed(query))) for entry in refine]
+        results = query.trajopt([run for _, run in runs]) if runs else []
+        for ((iteration, grasp, _), _), refined in zip(runs, results, strict=True):
             query.log(iteration, "refinement", grasp, refined, **state)
             if refined.success:
                 candidates.append((refined, grasp))
