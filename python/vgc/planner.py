@@ -271,7 +271,10 @@ class _Query:
             }
         )
         if self.recording is not None and kind != "rejected":  # a rejected grasp has no trajectory
-            self.recording.log_attempt(iteration, kind, result.trajectory, result.success, result.cost)
+            afresh = kind == "refinement" and result.initial != "given"  # see refine_from_start
+            self.recording.log_attempt(
+                iteration, "refinement_afresh" if afresh else kind, result.trajectory, result.success, result.cost
+            )
 
 
 def plan(

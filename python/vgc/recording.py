@@ -112,7 +112,8 @@ class Recording:
     def log_attempt(
         self, iteration: int, kind: str, trajectory, success: bool, cost: float, committed_count: int = 0
     ) -> None:
-        """A TrajOpt result ("outer" or "refinement") as a gripper path at attempts/<iteration>/<kind>."""
+        """A TrajOpt result ("outer", "refinement" or "refinement_afresh") as a gripper path at
+        attempts/<iteration>/<kind>."""
         self._at(iteration)
         verdict = "success" if success else "failure"
         label = f"{kind} {iteration}: {verdict}, cost {cost:.4g}"

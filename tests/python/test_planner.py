@@ -89,6 +89,10 @@ def test_commitment_follows_the_papers_schedule(ours, name):
     assert len(outer) == options.max_iterations
     best = min((r["cost"] for r in refinements if r["success"]), default=None)
     assert result.cost == pytest.approx(best)
+    # Each grasp refined at mu_max is refined twice: from the committed waypoints and afresh.
+    refined = [r for r in outer if r["success"] and r["mu"] <= options.mu_max * (1 + 1e-12)]
+    for initial in ("given", "straight"):
+        assert [r["iteration"] for r in refinements if r["initial"] == initial] == [r["iteration"] for r in refined]
 
 
 @pytest.mark.parametrize("name", SCENES)
