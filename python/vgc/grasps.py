@@ -162,24 +162,32 @@ class GraspSampler:
         side = self._side(face, alpha)
         return _chord(side, theta, self.depth, 0.5 * self.gripper.pad_height)
 
-    def check(self, face: str, theta: float, s: float, alpha: float = 0.0, source: str = "grasp") -> None:
-        """Raises InvalidInputError (field `face`, `theta`, `s` or `alpha`) unless these are
-        parameters the sampler could draw: a graspable face, theta in theta_range, s on its chord,
-        alpha within alpha_range on a round object (and 0 on a box)."""
+    def check(
+        self, face: str, theta: float, s: float, alpha: float = 0.0, source: str = "grasp", prefix: str = ""
+    ) -> None:
+        """Raises InvalidInputError (field `prefix` + `face`, `theta`, `s` or `alpha`) unless these
+        are parameters the sampler could draw: a graspable face, theta in theta_range, s on its
+        chord, alpha within alpha_range on a round object (and 0 on a box)."""
         if face not in self.faces:
-            raise invalid(source, "face", f"'{face}' is not graspable on '{self.target}' (one of {self.faces})")
+            raise invalid(
+                source, prefix + "face", f"'{face}' is not graspable on '{self.target}' (one of {self.faces})"
+            )
         for name, value in (("theta", theta), ("s", s), ("alpha", alpha)):
             if not np.isfinite(value):
-                raise invalid(source, name, f"must be finite, got {value!r}")
+                raise invalid(source, prefix + name, f"must be finite, got {value!r}")
         low, high = self.options.theta_range
         if not low - 1e-9 <= theta <= high + 1e-9:
-            raise invalid(source, "theta", f"{theta:.4f} is outside [{low:.4f}, {high:.4f}]")
+            raise invalid(source, prefix + "theta", f"{theta:.4f} is outside [{low:.4f}, {high:.4f}]")
         limit = self.options.alpha_range if face == "round" else 0.0
         if abs(alpha) > limit + 1e-9:
-            raise invalid(source, "alpha", f"{alpha:.4f} is outside [{-limit:.4f}, {limit:.4f}] for face '{face}'")
+            raise invalid(
+                source, prefix + "alpha", f"{alpha:.4f} is outside [{-limit:.4f}, {limit:.4f}] for face '{face}'"
+            )
         low, high = self.s_range(face, theta, alpha)
         if not low - 1e-9 <= s <= high + 1e-9:
-            raise invalid(source, "s", f"{s:.4f} m is outside the chord [{low:.4f}, {high:.4f}] at theta {theta:.4f}")
+            raise invalid(
+                source, prefix + "s", f"{s:.4f} m is outside the chord [{low:.4f}, {high:.4f}] at theta {theta:.4f}"
+            )
 
     def grasp(self, face: str, theta: float, s: float, alpha: float = 0.0) -> Grasp:
         """The grasp with these parameters (checked by `check`)."""

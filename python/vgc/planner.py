@@ -500,7 +500,7 @@ def _ours(query: _Query):
             (entry, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
             for entry in refine
         ]
-        if options.refine_from_start:
+        if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
             runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _run_seed(query))) for entry in refine]
         results = query.trajopt([run for _, run in runs]) if runs else []
         for ((iteration, grasp, _), _), refined in zip(runs, results, strict=True):

@@ -8,7 +8,7 @@ import numpy as np
 import yaml
 
 from ._fields import Fields, brief
-from .errors import InvalidInputError, invalid
+from .errors import invalid
 from .grasps import GraspSampler, scene_gripper
 from .robot import RobotModel, load_robot, robot_by_name
 from .scene import DIMENSION_COUNT, OBJECT_TYPES, Scene, SceneObject, pose_matrix, quaternion_from_rotation
@@ -251,10 +251,7 @@ def _check_fixed_grasp(scene: Scene, grasp: dict, fields: Fields) -> None:
     if scene.target is None:
         raise fields.error("fixed_grasp", "needs the scene's target")
     sampler = GraspSampler(scene, scene.target, scene_gripper(scene))
-    try:
-        sampler.check(grasp["face"], grasp["theta"], grasp["s"], grasp["alpha"])
-    except InvalidInputError as error:
-        raise fields.error(f"fixed_grasp.{error.field}", str(error).split(": ", 2)[-1]) from None
+    sampler.check(grasp["face"], grasp["theta"], grasp["s"], grasp["alpha"], fields.source, "fixed_grasp.")
 
 
 def _read_fixed_grasp(entry: dict, fields: Fields) -> dict:
