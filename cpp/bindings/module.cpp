@@ -287,6 +287,7 @@ PYBIND11_MODULE(_core, core) {
   Class<RrtConnectOptions>(m, "RrtConnectOptions")
       .def(py::init<>())
       .def_readwrite("time_limit", &RrtConnectOptions::time_limit)
+      .def_readwrite("max_samples", &RrtConnectOptions::max_samples)
       .def_readwrite("range", &RrtConnectOptions::range)
       .def_readwrite("resolution", &RrtConnectOptions::resolution)
       .def_readwrite("simplify", &RrtConnectOptions::simplify)
@@ -300,6 +301,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readonly("trajectory", &RrtConnectResult::trajectory)
       .def_readonly("cost", &RrtConnectResult::cost)
       .def_readonly("planning_time", &RrtConnectResult::planning_time)
+      .def_readonly("samples", &RrtConnectResult::samples)
       .def_readonly("goal_index", &RrtConnectResult::goal_index);
 
   m.def("planRrtConnect", &planRrtConnect, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goals"),

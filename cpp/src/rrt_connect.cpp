@@ -11,6 +11,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <utility>
 
 #include "vgc/errors.hpp"
 #include "vgc/trajectory_check.hpp"
@@ -22,12 +24,21 @@ namespace og = ompl::geometric;
 namespace vgc {
 namespace {
 
-/// A uniform sampler whose generator is seeded per query (OMPL's global seed is per process).
+/// A uniform sampler whose generator is seeded per query (OMPL's global seed is per process),
+/// counting its samples.
 class SeededSampler : public ob::RealVectorStateSampler {
  public:
-  SeededSampler(const ob::StateSpace* space, std::uint32_t seed) : ob::RealVectorStateSampler(space) {
+  SeededSampler(const ob::StateSpace* space, std::uint32_t seed, std::shared_ptr<int> samples)
+      : ob::RealVectorStateSampler(space), samples_(std::move(samples)) {
     rng_.setLocalSeed(seed);
   }
+  void sampleUniform(ob::State* state) override {
+    ++*samples_;
+    ob::RealVectorStateSampler::sampleUniform(state);
+  }
+
+ private:
+  std::shared_ptr<int> samples_;
 };
 
 /// OMPL's simplifier with a seeded generator.
@@ -68,6 +79,7 @@ void checkOptions(const RrtConnectOptions& options) {
   if (!(options.time_limit > 0.0 && options.time_limit <= 1e6)) {
     fail("time_limit", "must be positive and at most 1e6 s, got " + numberText(options.time_limit));
   }
+  if (options.max_samples < 0) fail("max_samples", "must not be negative, got " + std::to_string(options.max_samples));
   if (!(options.range >= 0.0 && std::isfinite(options.range))) {
     fail("range", "must be finite and not negative, got " + numberText(options.range));
   }
@@ -119,8 +131,10 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     bounds.setHigh(j, upper);
   }
   space->setBounds(bounds);
-  space->setStateSamplerAllocator(
-      [seed = options.seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
+  auto samples = std::make_shared<int>(0);
+  space->setStateSamplerAllocator([seed = options.seed, samples](const ob::StateSpace* s) {
+    return std::make_shared<SeededSampler>(s, seed, samples);
+  });
   og::SimpleSetup setup(space);
   const ob::SpaceInformationPtr si = setup.getSpaceInformation();
   setup.setStateValidityChecker([&](const ob::State* state) {
@@ -162,8 +176,13 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   planner->setNearestNeighbors<ompl::NearestNeighborsLinear>();  // no hidden generators: seeded queries repeat
   if (options.range > 0.0) planner->setRange(options.range);
   setup.setPlanner(planner);
-  const ob::PlannerStatus status = setup.solve(options.time_limit);
-  result.status = status.asString();
+  const ob::PlannerTerminationCondition out_of_samples(
+      [&] { return options.max_samples > 0 && *samples >= options.max_samples; });
+  const ob::PlannerStatus status = setup.solve(
+      ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(options.time_limit), out_of_samples));
+  result.samples = *samples;
+  // OMPL reports a stop as a timeout or an approximate solution, whichever condition stopped it.
+  result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.planning_time = elapsed();
     return result;

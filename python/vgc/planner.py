@@ -40,7 +40,8 @@ class PlannerOptions:
     multi_grasps: int = 5  # Variable Goal multi-iteration: grasps tried.
     time_limit: float = 30.0  # Wall-clock budget of the whole query (s).
     safety_distance: float = 0.01  # d_safe of TrajOpt against obstacles and the robot itself (m).
-    rrt_time_limit: float = 2.0  # RRT-Connect baseline: its own planning budget (s), within time_limit.
+    rrt_time_limit: float = 5.0  # RRT-Connect (baseline, initialisation): time cap per call (s), within time_limit.
+    rrt_max_samples: int = 20000  # RRT-Connect's budget in samples (about 2 s here): unlike time, it repeats.
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
@@ -63,6 +64,7 @@ class PlannerOptions:
             "time_limit": self.time_limit > 0,
             "safety_distance": self.safety_distance >= 0,
             "rrt_time_limit": self.rrt_time_limit > 0,
+            "rrt_max_samples": isinstance(self.rrt_max_samples, int) and 1 <= self.rrt_max_samples <= 10**8,
             "trajopt_iterations": isinstance(self.trajopt_iterations, int) and self.trajopt_iterations >= 1,
             "batch": isinstance(self.batch, int) and self.batch >= 1,
             "workers": isinstance(self.workers, int) and 1 <= self.workers <= 64,
@@ -172,7 +174,11 @@ class _Solver:
             return None
         budget = min(self.options.rrt_time_limit, deadline - time.time())
         path = _core.planRrtConnect(
-            self.scene.collision_model, self.joints, start, goals, _rrt_options(run.seed, budget, run.waypoints)
+            self.scene.collision_model,
+            self.joints,
+            start,
+            goals,
+            _rrt_options(run.seed, budget, run.waypoints, self.options),
         )
         return resample(np.asarray(path.trajectory), run.waypoints) if path.success else None
 
@@ -189,10 +195,11 @@ def collision_free_ik(
     return [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
 
 
-def _rrt_options(seed: int, time_limit: float, waypoints: int) -> _core.RrtConnectOptions:
+def _rrt_options(seed: int, time_limit: float, waypoints: int, planner: PlannerOptions) -> _core.RrtConnectOptions:
     options = _core.RrtConnectOptions()
     options.seed = seed
     options.time_limit = max(time_limit, 1e-3)
+    options.max_samples = planner.rrt_max_samples
     options.waypoints = waypoints
     return options
 
@@ -441,9 +448,8 @@ def _rrt_connect(query: _Query):
         )
     if not goals:
         return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
-    options = _rrt_options(
-        int(query.rng.integers(2**31)), min(query.options.rrt_time_limit, query.remaining()), query.options.waypoints
-    )
+    budget = min(query.options.rrt_time_limit, query.remaining())
+    options = _rrt_options(int(query.rng.integers(2**31)), budget, query.options.waypoints, query.options)
     result = _core.planRrtConnect(model, query.joints, scene.start, goals, options)
     query.runs.append(
         {
@@ -453,6 +459,7 @@ def _rrt_connect(query: _Query):
             "success": bool(result.success),
             "cost": float(result.cost),
             "status": result.status,
+            "samples": int(result.samples),
             "solve_time_s": float(result.planning_time),
         }
     )

@@ -39,6 +39,28 @@ TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
   EXPECT_EQ(a.trajectory, b.trajectory);
 }
 
+TEST(RrtConnect, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
+  const auto robot = test::fetch();
+  const CollisionModel model(robot, shelfScene());
+  const auto& joints = robot->group("arm_with_torso");
+  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
+  const Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+  RrtConnectOptions options;
+  options.seed = 7;
+  options.time_limit = 5.0;
+  options.max_samples = 20000;
+  const RrtConnectResult found = planRrtConnect(model, joints, start, {goal}, options);
+  ASSERT_TRUE(found.success) << found.status;
+  ASSERT_GE(found.samples, 2);  // the shelf is in the way: no path from the first sample
+  EXPECT_LE(found.samples, options.max_samples);
+  // One sample fewer: the same tree, stopped just before the sample that joined the trees.
+  options.max_samples = found.samples - 1;
+  const RrtConnectResult stopped = planRrtConnect(model, joints, start, {goal}, options);
+  EXPECT_FALSE(stopped.success);
+  EXPECT_EQ(stopped.status, "sample_limit");
+  EXPECT_EQ(stopped.samples, options.max_samples);
+}
+
 TEST(RrtConnect, InvalidGoalsAndStartsAreReported) {
   const auto robot = test::fetch();
   WorldObject block{"block", Shape::box(3.0, 3.0, 3.0), Eigen::Isometry3d::Identity()};
@@ -71,4 +93,5 @@ TEST(RrtConnect, OutOfRangeOptionsNameTheField) {
   EXPECT_EQ(rejected([](auto& o) { o.waypoints = 1 << 30; }), "waypoints");
   EXPECT_EQ(rejected([](auto& o) { o.resolution = 1e-12; }), "resolution");  // 1e12 checks per motion
   EXPECT_EQ(rejected([](auto& o) { o.range = NAN; }), "range");
+  EXPECT_EQ(rejected([](auto& o) { o.max_samples = -1; }), "max_samples");
 }
