@@ -48,6 +48,13 @@ class QpSolver {
     // predictor-corrector, at the same success and costs within 1% (median).
     app_->Options()->SetStringValue("mehrotra_algorithm", "no");
     app_->Options()->SetNumericValue("mu_init", 1e-3);
+    // MUMPS's fixed costs dominate these small systems: without its scalings, Ipopt's least-squares
+    // multiplier estimate and a compulsory refinement step per solve, the replayed runs of our
+    // method on three paper scenes took 21-32% less time, with the same outcomes and costs.
+    app_->Options()->SetIntegerValue("mumps_scaling", 0);
+    app_->Options()->SetIntegerValue("mumps_permuting_scaling", 0);
+    app_->Options()->SetNumericValue("constr_mult_init_max", 0.0);
+    app_->Options()->SetIntegerValue("min_refinement_steps", 0);
     app_->Options()->SetStringValue("hessian_constant", "yes");
     app_->Options()->SetStringValue("jac_c_constant", "yes");
     app_->Options()->SetStringValue("jac_d_constant", "yes");
@@ -340,6 +347,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   result.status = "converged";
   std::vector<Sample> samples = makeSamples(waypoints, steps);
   for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
+    double previous_worst = INFINITY;
     for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
       for (bool converged = false; !converged;) {
         if (result.iterations >= options.max_iterations || elapsed() >= options.time_limit) {
@@ -385,7 +393,12 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
         }
       }
       const Violation reached = detail::violation(problem, samples, q);
-      if (std::max(reached.collision_max, reached.goal_max) <= tolerance) break;
+      const double worst = std::max(reached.collision_max, reached.goal_max);
+      if (worst <= tolerance) break;
+      // A penalty increase that cut the violation by less than a tenth met an infeasible stationary
+      // point: larger penalties only repeat it, denser samples (the next round) may not.
+      if (worst > 0.9 * previous_worst) break;
+      previous_worst = worst;
       penalty *= options.penalty_growth;
       trust = std::max(trust, 0.1 * options.trust_region);
     }
