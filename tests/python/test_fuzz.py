@@ -1003,6 +1003,7 @@ IK_FIELDS = {
 }
 RRT_FIELDS = {
     "time_limit": (float, lambda v: 0 < v <= 1e6, (1e6, 1.1e6)),
+    "max_samples": (int, not_negative, ()),
     "range": (float, not_negative, ()),
     "resolution": (float, lambda v: 1e-4 <= v < 1.0, (1e-4, 0.9999, 1.0)),
     "waypoints": (int, between(2, 10_000), (10_000, 10_001)),

@@ -145,6 +145,20 @@ def test_every_baseline_reports_the_same_metrics(shared, method):
         assert record["message"] and record["trajectory"] == []
 
 
+def test_the_rrt_connect_baseline_spends_a_budget_in_samples():
+    # The budget is counted in samples, not seconds, so a seeded query repeats whatever the load:
+    # with one sample fewer than the search needed, it stops just short, every time.
+    scene = vgc.load_scene("cylinder_2")
+    found = plan(scene, method="rrt_connect", seed=3)
+    assert found.success, found.message
+    (search,) = [r for r in found.details["iterations"] if r["kind"] == "rrt_connect"]
+    assert 2 <= search["samples"] <= PlannerOptions().rrt_max_samples
+    short = plan(scene, method="rrt_connect", seed=3, options=planner_options(rrt_max_samples=search["samples"] - 1))
+    (stopped,) = [r for r in short.details["iterations"] if r["kind"] == "rrt_connect"]
+    assert not short.success and stopped["status"] == "sample_limit"
+    assert stopped["samples"] == search["samples"] - 1 and stopped["grasp"] == search["grasp"]
+
+
 def test_the_same_seed_gives_the_same_trajectory_in_a_fresh_process():
     scene = vgc.load_scene("cylinder_2")
     here = plan(scene, method="ours", seed=5)
