@@ -25,10 +25,10 @@ namespace vgc {
 namespace {
 
 /// A uniform sampler whose generator is seeded per query (OMPL's global seed is per process),
-/// counting its samples.
+/// counting its uniform samples (RRT-Connect draws one per iteration, and no other kind).
 class SeededSampler : public ob::RealVectorStateSampler {
  public:
-  SeededSampler(const ob::StateSpace* space, std::uint32_t seed, std::shared_ptr<int> samples)
+  SeededSampler(const ob::StateSpace* space, std::uint32_t seed, std::shared_ptr<std::int64_t> samples)
       : ob::RealVectorStateSampler(space), samples_(std::move(samples)) {
     rng_.setLocalSeed(seed);
   }
@@ -38,7 +38,7 @@ class SeededSampler : public ob::RealVectorStateSampler {
   }
 
  private:
-  std::shared_ptr<int> samples_;
+  std::shared_ptr<std::int64_t> samples_;
 };
 
 /// OMPL's simplifier with a seeded generator.
@@ -131,7 +131,7 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     bounds.setHigh(j, upper);
   }
   space->setBounds(bounds);
-  auto samples = std::make_shared<int>(0);
+  auto samples = std::make_shared<std::int64_t>(0);
   space->setStateSamplerAllocator([seed = options.seed, samples](const ob::StateSpace* s) {
     return std::make_shared<SeededSampler>(s, seed, samples);
   });
@@ -181,7 +181,7 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   const ob::PlannerStatus status = setup.solve(
       ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(options.time_limit), out_of_samples));
   result.samples = *samples;
-  // OMPL reports a stop as a timeout or an approximate solution, whichever condition stopped it.
+  // OMPL reports any early stop as a timeout (or an approximate solution): a spent budget is told apart.
   result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.planning_time = elapsed();

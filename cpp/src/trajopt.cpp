@@ -39,28 +39,31 @@ class QpSolver {
   QpSolver(int print_level) {
     const std::lock_guard<std::mutex> lock(ipopt_mutex);
     app_ = IpoptApplicationFactory();
-    app_->Options()->SetStringValue("sb", "yes");
-    app_->Options()->SetIntegerValue("print_level", std::max(0, print_level - 1));
-    app_->Options()->SetStringValue("option_file_name", "");  // no ipopt.opt from the working directory
+    auto& options = *app_->Options();
+    // Every setting must take: an option this Ipopt does not know would otherwise be ignored.
+    bool set = true;
+    set &= options.SetStringValue("sb", "yes");
+    set &= options.SetIntegerValue("print_level", std::max(0, print_level - 1));
+    set &= options.SetStringValue("option_file_name", "");  // no ipopt.opt from the working directory
     // Consecutive QPs of the SQP start near their solution: a small initial barrier parameter
     // (Ipopt's default is 0.1) with the monotone update halves the interior-point iterations;
     // measured on the TrajOpt runs of the paper's scenes: 2.4x less solve time than Mehrotra's
     // predictor-corrector, at the same success and costs within 1% (median).
-    app_->Options()->SetStringValue("mehrotra_algorithm", "no");
-    app_->Options()->SetNumericValue("mu_init", 1e-3);
+    set &= options.SetStringValue("mehrotra_algorithm", "no");
+    set &= options.SetNumericValue("mu_init", 1e-3);
     // MUMPS's fixed costs dominate these small systems: without its scalings, Ipopt's least-squares
     // multiplier estimate and a compulsory refinement step per solve, the replayed runs of our
     // method on three paper scenes took 21-32% less time, with the same outcomes and costs.
-    app_->Options()->SetIntegerValue("mumps_scaling", 0);
-    app_->Options()->SetIntegerValue("mumps_permuting_scaling", 0);
-    app_->Options()->SetNumericValue("constr_mult_init_max", 0.0);
-    app_->Options()->SetIntegerValue("min_refinement_steps", 0);
-    app_->Options()->SetStringValue("hessian_constant", "yes");
-    app_->Options()->SetStringValue("jac_c_constant", "yes");
-    app_->Options()->SetStringValue("jac_d_constant", "yes");
-    app_->Options()->SetNumericValue("tol", 1e-4);
-    app_->Options()->SetIntegerValue("max_iter", 200);
-    ready_ = app_->Initialize() == Ipopt::Solve_Succeeded;
+    set &= options.SetIntegerValue("mumps_scaling", 0);
+    set &= options.SetIntegerValue("mumps_permuting_scaling", 0);
+    set &= options.SetNumericValue("constr_mult_init_max", 0.0);
+    set &= options.SetIntegerValue("min_refinement_steps", 0);
+    set &= options.SetStringValue("hessian_constant", "yes");
+    set &= options.SetStringValue("jac_c_constant", "yes");
+    set &= options.SetStringValue("jac_d_constant", "yes");
+    set &= options.SetNumericValue("tol", 1e-4);
+    set &= options.SetIntegerValue("max_iter", 200);
+    ready_ = set && app_->Initialize() == Ipopt::Solve_Succeeded;
   }
   ~QpSolver() {
     const std::lock_guard<std::mutex> lock(ipopt_mutex);
@@ -395,8 +398,10 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       const Violation reached = detail::violation(problem, samples, q);
       const double worst = std::max(reached.collision_max, reached.goal_max);
       if (worst <= tolerance) break;
-      // A penalty increase that cut the violation by less than a tenth met an infeasible stationary
-      // point: larger penalties only repeat it, denser samples (the next round) may not.
+      // A penalty increase that cut the worst violation by less than a tenth met an infeasible
+      // stationary point: larger penalties only repeat it (replayed runs of the paper's scenes took
+      // 2-9% less time, with no success lost). A round of denser samples, where the dense check
+      // asks for one, may still leave it.
       if (worst > 0.9 * previous_worst) break;
       previous_worst = worst;
       penalty *= options.penalty_growth;

@@ -41,7 +41,7 @@ class PlannerOptions:
     time_limit: float = 30.0  # Wall-clock budget of the whole query (s).
     safety_distance: float = 0.01  # d_safe of TrajOpt against obstacles and the robot itself (m).
     rrt_time_limit: float = 5.0  # RRT-Connect (baseline, initialisation): time cap per call (s), within time_limit.
-    rrt_max_samples: int = 20000  # RRT-Connect's budget in samples (about 2 s here): unlike time, it repeats.
+    rrt_max_samples: int = 20000  # RRT-Connect's budget (1 to 1e8 samples; 2 s on the benchmark machine): it repeats.
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
@@ -178,7 +178,7 @@ class _Solver:
             self.joints,
             start,
             goals,
-            _rrt_options(run.seed, budget, run.waypoints, self.options),
+            _rrt_options(run.seed, budget, run.waypoints, self.options.rrt_max_samples),
         )
         return resample(np.asarray(path.trajectory), run.waypoints) if path.success else None
 
@@ -195,11 +195,11 @@ def collision_free_ik(
     return [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
 
 
-def _rrt_options(seed: int, time_limit: float, waypoints: int, planner: PlannerOptions) -> _core.RrtConnectOptions:
+def _rrt_options(seed: int, time_limit: float, waypoints: int, max_samples: int) -> _core.RrtConnectOptions:
     options = _core.RrtConnectOptions()
     options.seed = seed
     options.time_limit = max(time_limit, 1e-3)
-    options.max_samples = planner.rrt_max_samples
+    options.max_samples = max_samples
     options.waypoints = waypoints
     return options
 
@@ -449,7 +449,9 @@ def _rrt_connect(query: _Query):
     if not goals:
         return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
     budget = min(query.options.rrt_time_limit, query.remaining())
-    options = _rrt_options(int(query.rng.integers(2**31)), budget, query.options.waypoints, query.options)
+    options = _rrt_options(
+        int(query.rng.integers(2**31)), budget, query.options.waypoints, query.options.rrt_max_samples
+    )
     result = _core.planRrtConnect(model, query.joints, scene.start, goals, options)
     query.runs.append(
         {

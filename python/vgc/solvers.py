@@ -76,7 +76,9 @@ def solve(
     """Plans from the scene's start to a joint goal (group order).
 
     `initial` (TrajOpt only): "straight" for the joint-space line, or "rrt_connect" to start
-    from an RRT-Connect path resampled to `waypoints` (seeded with `seed`).
+    from an RRT-Connect path resampled to `waypoints` (seeded with `seed`). RRT-Connect here is
+    bounded by `time_limit` alone, as `vgc solve --time-limit` asks: a seed repeats unless the
+    limit cuts the search (the grasp planner bounds it by samples instead, `rrt_max_samples`).
     """
     if solver not in SOLVERS:
         raise invalid("solve", "solver", f"unknown solver '{solver}' (one of {', '.join(SOLVERS)})")

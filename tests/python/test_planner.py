@@ -206,6 +206,8 @@ def test_bad_input_is_named():
         (dict(options=dataclasses.replace(PlannerOptions(), commit_fraction=1.5)), "commit_fraction"),
         (dict(options=dataclasses.replace(PlannerOptions(), initialisation="spline")), "initialisation"),
         (dict(options=dataclasses.replace(PlannerOptions(), grasp_draws=0)), "grasp_draws"),
+        (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=0)), "rrt_max_samples"),
+        (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=2.5)), "rrt_max_samples"),
     ]
     for kwargs, field in cases:
         with pytest.raises(vgc.InvalidInputError) as error:

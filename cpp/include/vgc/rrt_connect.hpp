@@ -33,7 +33,7 @@ struct RrtConnectResult {
   Eigen::MatrixXd trajectory;  ///< `path` resampled to `waypoints` rows (more if the path has more vertices).
   double cost = 0.0;           ///< trajectoryCost of `trajectory`.
   double planning_time = 0.0;  ///< Wall-clock time of the whole call (s).
-  int samples = 0;             ///< States the planner sampled (one per RRT-Connect iteration).
+  std::int64_t samples = 0;    ///< States the planner sampled (one per RRT-Connect iteration).
   int goal_index = -1;         ///< Which of the goal configurations was reached.
 };
 

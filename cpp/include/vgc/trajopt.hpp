@@ -49,7 +49,7 @@ struct TrajOptOptions {
   double orientation_tolerance = 1e-2;           ///< Pose goal: allowed rotation error (rad, per axis of the log map).
   double penalty = 10.0;                         ///< Initial l1 penalty per metre (or radian) of violation.
   double penalty_growth = 10.0;                  ///< Factor on the penalty while a violation exceeds the tolerance.
-  int max_penalty_increases = 4;                 ///< Penalty increases before giving up.
+  int max_penalty_increases = 4;                 ///< Penalty increases per round of samples before giving up.
   double trust_region = 0.2;                     ///< Initial trust region: largest change of a joint per SQP step.
   double min_improvement = 0.005;                ///< SQP converged: a step promises less than this share of the merit.
   bool stop_at_tolerance = false;  ///< Stop once every violation is within the tolerance (no cost polish).
