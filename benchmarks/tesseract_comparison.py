@@ -6,7 +6,24 @@ solvers start from the same initial trajectories: the straight joint-space line,
 RRT-Connect path (seed --seed) resampled to the waypoints. Only the solver calls are timed. For both,
 a success is a run the solver reports as solved whose trajectory starts at the start, ends within
 1e-3 of the goal (every joint), passes vgc's dense check (limits and collision between waypoints)
-and took at most --time-limit seconds. Prints one Markdown table; --out writes every run as JSON lines.
+and took at most --time-limit seconds.
+
+Pose goals (--goals pose), in the open table scenes only (table_pick): the same problems, with the
+goal the pose of gripper_link in the base frame at the problem's joint goal. vgc's IK (seeded with
+--seed from the start) gives the collision-free solution nearest the start, which usually differs
+from the joint goal; both initial trajectories run to it (the straight line, and RRT-Connect to that
+configuration). vgc's TrajOpt gets a pose goal with its default tolerances (TrajOptOptions:
+position 1e-3 m, orientation 1e-2 rad); tesseract's last waypoint is a Cartesian waypoint of
+gripper_link in base_link, seeded with the initial trajectory's last row (without a seed tesseract
+seeds it with the start). A success then ends within those tolerances of the goal pose, per axis as
+vgc's own check measures it (position x, y, z; the rotation vector of goal^-1 * reached), in vgc's
+kinematics, plus --pose-slack on both bounds; the rest is as for joint goals. vgc stops on the
+boundary of its tolerances and reports success up to 1e-3 (its constraint tolerance) beyond them;
+the default slack, 1e-3, holds both solvers to that rule (with --pose-slack 0 most of vgc's
+successes miss by a few micrometres or microradians; tesseract's end within about 1e-6).
+Problems without a collision-free IK solution are skipped.
+
+Prints one Markdown table per goal kind (joint goals first); --out writes every run as JSON lines.
 
 tesseract loads the reference Fetch in ../shared/fetch through a resource locator for its package://
 meshes, with files written at run time to a temporary directory: the URDF without its visual
@@ -23,7 +40,7 @@ pyproject.toml); keep it out of the main environment:
 
     python -m venv --system-site-packages /tmp/tessenv   # the system site packages provide vgc
     /tmp/tessenv/bin/pip install tesseract-robotics
-    /tmp/tessenv/bin/python benchmarks/tesseract_comparison.py [--problems 10] [--time-limit 5]
+    /tmp/tessenv/bin/python benchmarks/tesseract_comparison.py [--problems 10] [--time-limit 5] [--goals joint pose]
 """
 
 import argparse
@@ -41,6 +58,8 @@ from pathlib import Path
 import numpy as np
 from solver_benchmark import collision_free_problems
 from tesseract_robotics.tesseract_command_language import (
+    CartesianWaypoint,
+    CartesianWaypointPoly_wrap_CartesianWaypoint,
     CompositeInstruction,
     InstructionPoly_as_MoveInstructionPoly,
     JointWaypoint,
@@ -54,6 +73,7 @@ from tesseract_robotics.tesseract_command_language import (
 from tesseract_robotics.tesseract_common import (
     FilesystemPath,
     Isometry3d,
+    JointState,
     ManipulatorInfo,
     ResourceLocator,
     SimpleLocatedResource,
@@ -68,14 +88,20 @@ from tesseract_robotics.tesseract_motion_planners_trajopt import (
 )
 from tesseract_robotics.tesseract_scene_graph import Collision, Joint, JointType_FIXED, Link
 from vgc import _core
+from vgc.planner import collision_free_ik
 from vgc.solvers import resample
 
 FETCH = Path(__file__).resolve().parents[2] / "shared" / "fetch"
 SCENARIOS = ("table_pick_fetch", "box_fetch")
+GOAL_SCENARIOS = {"joint": SCENARIOS, "pose": ("table_pick_fetch",)}  # pose goals in the open table scenes
 INITIALS = ("straight", "rrt_connect")
 SOLVERS = ("vgc", "tesseract")
 GROUP, BASE_LINK, TIP_LINK = "arm_with_torso", "base_link", "gripper_link"
 ENDPOINT_TOLERANCE = 1e-3
+# vgc's default pose tolerances, the ones its pose goals get here; a reached pose must be within them
+# (plus --pose-slack).
+POSITION_TOLERANCE = _core.TrajOptOptions().position_tolerance
+ORIENTATION_TOLERANCE = _core.TrajOptOptions().orientation_tolerance
 PROFILE = "DEFAULT"
 TRAJOPT_NAMESPACE = "TrajOptMotionPlannerTask"
 LIBC = ctypes.CDLL(None)
@@ -189,16 +215,26 @@ class TesseractTrajOpt:
         self.profiles.addProfile(TRAJOPT_NAMESPACE, PROFILE, self.plan_profile)
         self.profiles.addProfile(TRAJOPT_NAMESPACE, PROFILE, self.composite_profile)
 
-    def solve(self, initial: np.ndarray) -> tuple[bool, np.ndarray, float, str]:
+    def solve(self, initial: np.ndarray, pose: np.ndarray | None = None) -> tuple[bool, np.ndarray, float, str]:
         """TrajOpt from `initial` (waypoints x group joints; the first and last rows are held fixed,
-        the others are the seed): (reported success, trajectory, seconds in the solver call, message)."""
+        the others are the seed): (reported success, trajectory, seconds in the solver call, message).
+        With `pose` (gripper_link in base_link, 4x4) the last waypoint is that Cartesian goal instead,
+        seeded with the last row."""
         program = CompositeInstruction(PROFILE)
         program.setManipulatorInfo(self.manipulator)
         kept_alive = []
         for k, q in enumerate(initial):
-            waypoint = JointWaypoint(self.joint_names, q)
-            waypoint.setIsConstrained(k in (0, len(initial) - 1))
-            waypoint_poly = JointWaypointPoly_wrap_JointWaypoint(waypoint)
+            if pose is not None and k == len(initial) - 1:
+                transform = Isometry3d(pose)
+                waypoint = CartesianWaypoint(transform)
+                seed = JointState(self.joint_names, q)
+                waypoint.setSeed(seed)
+                waypoint_poly = CartesianWaypointPoly_wrap_CartesianWaypoint(waypoint)
+                kept_alive += [transform, seed]
+            else:
+                waypoint = JointWaypoint(self.joint_names, q)
+                waypoint.setIsConstrained(k in (0, len(initial) - 1))
+                waypoint_poly = JointWaypointPoly_wrap_JointWaypoint(waypoint)
             move = MoveInstruction(waypoint_poly, MoveInstructionType_FREESPACE, PROFILE)
             move_poly = MoveInstructionPoly_wrap_MoveInstruction(move)
             program.appendMoveInstruction(move_poly)
@@ -223,12 +259,18 @@ class TesseractTrajOpt:
         return bool(response.successful), trajectory, seconds, response.message
 
 
-def solve_vgc(scene, initial: np.ndarray, time_limit: float) -> tuple[bool, np.ndarray, float, str]:
-    """vgc's TrajOpt from `initial` to its last row, as solver_benchmark.py runs it."""
+def solve_vgc(
+    scene, initial: np.ndarray, time_limit: float, pose: np.ndarray | None = None
+) -> tuple[bool, np.ndarray, float, str]:
+    """vgc's TrajOpt from `initial` to its last row, as solver_benchmark.py runs it; with `pose`, to
+    that pose of gripper_link instead (default tolerances)."""
     options = _core.TrajOptOptions()
     options.time_limit = time_limit
     joints = list(scene.robot.group(scene.group))
-    goal = _core.TrajOptGoal.jointGoal(initial[-1])
+    if pose is None:
+        goal = _core.TrajOptGoal.jointGoal(initial[-1])
+    else:
+        goal = _core.TrajOptGoal.poseGoal(scene.robot.linkIndex(TIP_LINK), pose)
     started = time.perf_counter()
     result = _core.solveTrajOpt(
         scene.collision_model, joints, scene.start, goal, initial, ENDPOINT_TOLERANCE, len(initial), options
@@ -236,15 +278,54 @@ def solve_vgc(scene, initial: np.ndarray, time_limit: float) -> tuple[bool, np.n
     return result.success, result.trajectory, time.perf_counter() - started, result.status
 
 
-def rejection(scene, goal: np.ndarray, trajectory: np.ndarray) -> str:
-    """Why a trajectory is not a valid answer ("" if it is): start, goal or vgc's dense check."""
+def full_configuration(scene, q: np.ndarray) -> np.ndarray:
+    """The scene's start with the group's joints set to `q`."""
+    full = scene.start.copy()
+    full[list(scene.robot.group(scene.group))] = q
+    return full
+
+
+def gripper_pose(scene, q: np.ndarray) -> np.ndarray:
+    """gripper_link's pose in the base frame (vgc's kinematics) at group configuration `q`."""
+    return np.asarray(_core.linkPose(scene.robot, full_configuration(scene, q), scene.robot.linkIndex(TIP_LINK)))
+
+
+def pose_error(scene, q: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """gripper_link's position error (m) and rotation vector of pose^-1 * reached (rad) at `q`, the
+    errors vgc's pose goal bounds per axis."""
+    reached = gripper_pose(scene, q)
+    r = pose[:3, :3].T @ reached[:3, :3]
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])  # 2 sin(angle) * unit axis
+    sine = np.linalg.norm(axis)
+    angle = np.arctan2(sine / 2, (np.trace(r) - 1) / 2)
+    # No rotation or half a turn leaves no axis; half a turn misses the goal along any axis.
+    direction = axis / sine if sine > 1e-12 else np.array([1.0, 0.0, 0.0])
+    return reached[:3, 3] - pose[:3, 3], angle * direction
+
+
+def goal_ik(scene, pose: np.ndarray, seed: int) -> np.ndarray | None:
+    """vgc's collision-free IK solution for gripper_link at `pose` nearest the start (None if none)."""
+    joints = list(scene.robot.group(scene.group))
+    link = scene.robot.linkIndex(TIP_LINK)
+    solutions = collision_free_ik(scene, joints, link, pose, scene.start, seed, 0.5)
+    start = scene.start[joints]
+    return min(solutions, key=lambda q: np.linalg.norm(q - start)) if solutions else None
+
+
+def rejection(scene, goal: np.ndarray, trajectory: np.ndarray, pose_slack: float = 0.0) -> str:
+    """Why a trajectory is not a valid answer ("" if it is): start, goal (group joints, or a 4x4
+    gripper_link pose, within the pose tolerances plus `pose_slack` per axis) or vgc's dense check."""
     joints = list(scene.robot.group(scene.group))
     if len(trajectory) < 2:
         return "no trajectory"
     if np.max(np.abs(trajectory[0] - scene.start[joints])) > ENDPOINT_TOLERANCE:
         return "does not start at the start"
-    if np.max(np.abs(trajectory[-1] - goal)) > ENDPOINT_TOLERANCE:
+    if goal.ndim == 1 and np.max(np.abs(trajectory[-1] - goal)) > ENDPOINT_TOLERANCE:
         return "misses the goal"
+    if goal.ndim == 2:
+        position, rotation = np.abs(pose_error(scene, trajectory[-1], goal))
+        if position.max() > POSITION_TOLERANCE + pose_slack or rotation.max() > ORIENTATION_TOLERANCE + pose_slack:
+            return f"misses the goal pose by {position.max():.3g} m, {rotation.max():.3g} rad (largest axis)"
     full = np.repeat(scene.start[None, :], len(trajectory), axis=0)
     full[:, joints] = trajectory
     check = _core.checkTrajectory(scene.collision_model, full)
@@ -268,13 +349,13 @@ def median(values, digits: int) -> str:
     return f"{np.median(values):.{digits}f}" if len(values) else "-"
 
 
-def print_table(runs: list[dict]) -> None:
+def print_table(runs: list[dict], scenarios=SCENARIOS) -> None:
     print(
         "| scenario | initial trajectory | problems | vgc success | tesseract success | vgc median time (s) | "
         "tesseract median time (s) | time ratio (tesseract / vgc) | vgc median cost | tesseract median cost |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for scenario in SCENARIOS:
+    for scenario in scenarios:
         for initial in INITIALS:
             rows = {
                 s: [r for r in runs if (r["scenario"], r["initial"], r["solver"]) == (scenario, initial, s)]
@@ -297,6 +378,19 @@ def print_table(runs: list[dict]) -> None:
             print(f"- {r['scenario']} {r['index']} from {r['initial']}: {r['rejection']}")
 
 
+def print_pose_table(runs: list[dict], unreachable: list[str], slack: float) -> None:
+    """The pose-goal table, after a line saying what it holds."""
+    offsets = [r["ik_offset"] for r in runs if r["solver"] == "vgc" and r["initial"] == "straight"]
+    bounds = f"{POSITION_TOLERANCE + slack:g} m and {ORIENTATION_TOLERANCE + slack:g} rad per axis"
+    print(
+        f"\npose goals (gripper_link within {bounds}), "
+        f"from the start to vgc's IK solution nearest it (median largest joint difference from the joint goal "
+        f"{median(offsets, 2)}); {len(unreachable)} problems without a collision-free IK solution skipped"
+        + (f": {', '.join(unreachable)}" if unreachable else "")
+    )
+    print_table(runs, GOAL_SCENARIOS["pose"])
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--problems", type=int, default=10)
@@ -304,24 +398,41 @@ def main():
     parser.add_argument("--time-limit", type=float, default=5.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path)
+    parser.add_argument("--goals", nargs="+", choices=tuple(GOAL_SCENARIOS), default=list(GOAL_SCENARIOS))
+    # vgc ends its pose goals on the tolerance boundary, and calls them solved up to its constraint
+    # tolerance (ENDPOINT_TOLERANCE) beyond it: by default both solvers are held to that rule.
+    parser.add_argument(
+        "--pose-slack", type=float, default=ENDPOINT_TOLERANCE, help="added to both pose bounds (m, rad)"
+    )
     args = parser.parse_args()
-    runs = []
+    runs, unreachable = [], []
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="vgc_tesseract_") as directory:
         urdf_path, srdf_path = write_robot_description(Path(directory))
         for scenario in SCENARIOS:
-            for task, scene, goal in collision_free_problems(scenario, args.problems):
+            kinds = [kind for kind in GOAL_SCENARIOS if kind in args.goals and scenario in GOAL_SCENARIOS[kind]]
+            if not kinds:
+                continue
+            for task, scene, joint_goal in collision_free_problems(scenario, args.problems):
                 tesseract = TesseractTrajOpt(scene, urdf_path, srdf_path)
-                initials = initial_trajectories(scene, goal, args.waypoints, args.seed, args.time_limit)
-                for initial, trajectory in initials.items():
-                    for solver in SOLVERS:
-                        if solver == "vgc":
-                            reported, result, seconds, status = solve_vgc(scene, trajectory, args.time_limit)
-                        else:
-                            reported, result, seconds, status = tesseract.solve(trajectory)
-                        why = rejection(scene, goal, result)
-                        runs.append(
-                            {
+                for kind in kinds:
+                    # A joint goal is its own end configuration; a pose goal's is vgc's IK solution.
+                    pose = gripper_pose(scene, joint_goal) if kind == "pose" else None
+                    end = joint_goal if pose is None else goal_ik(scene, pose, args.seed)
+                    if end is None:
+                        unreachable.append(f"{scenario} {task['index']}")
+                        continue
+                    goal = joint_goal if pose is None else pose
+                    initials = initial_trajectories(scene, end, args.waypoints, args.seed, args.time_limit)
+                    for initial, trajectory in initials.items():
+                        for solver in SOLVERS:
+                            if solver == "vgc":
+                                reported, result, seconds, status = solve_vgc(scene, trajectory, args.time_limit, pose)
+                            else:
+                                reported, result, seconds, status = tesseract.solve(trajectory, pose)
+                            why = rejection(scene, goal, result, args.pose_slack)
+                            run = {
+                                "goal": kind,
                                 "scenario": scenario,
                                 "index": task["index"],
                                 "initial": initial,
@@ -334,12 +445,22 @@ def main():
                                 "time_limit_s": args.time_limit,
                                 "cost": _core.trajectoryCost(result) if len(result) > 1 else None,
                             }
-                        )
+                            if pose is not None:
+                                run["ik_offset"] = float(np.max(np.abs(end - joint_goal)))
+                                run["pose_slack"] = args.pose_slack
+                                if len(result) > 1:
+                                    position, rotation = pose_error(scene, result[-1], pose)
+                                    run["position_error_m"] = float(np.max(np.abs(position)))
+                                    run["orientation_error_rad"] = float(np.max(np.abs(rotation)))
+                            runs.append(run)
     wall = time.perf_counter() - started
     if args.out:
         args.out.write_text("".join(json.dumps(r) + "\n" for r in runs))
     print(f"machine: {platform.machine()} {platform.system()} {platform.release()}; {wall:.0f} s in all")
-    print_table(runs)
+    if "joint" in args.goals:
+        print_table([r for r in runs if r["goal"] == "joint"])
+    if "pose" in args.goals:
+        print_pose_table([r for r in runs if r["goal"] == "pose"], unreachable, args.pose_slack)
 
 
 if __name__ == "__main__":
