@@ -106,6 +106,9 @@ def test_the_report_is_recomputed_from_the_trial_files(tmp_path):
     assert "| 97, 0.61, 123.3 |" in row  # the paper's Table II beside ours
     low, high = wilson_interval(7, 10)
     assert (round(low, 3), round(high, 3)) == (0.397, 0.892)
+    for trials in (1, 10, 50, 300, 1000):  # every interval holds its rate; all or none end at 1 or 0
+        assert all(low <= k / trials <= high for k in range(trials + 1) for low, high in [wilson_interval(k, trials)])
+        assert wilson_interval(trials, trials)[1] == 1.0 and wilson_interval(0, trials)[0] == 0.0
     cost_low, cost_high = bootstrap_interval(costs)
     assert cost_low < np.mean(costs) < cost_high
     assert summarize(records)[("box_table", "rrt_connect")]["successes"] == 4
