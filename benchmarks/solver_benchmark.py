@@ -41,14 +41,19 @@ def collision_free_problems(scenario: str, count: int):
         yield task, scene, goal
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def problem_arguments(description: str, time_limit: float) -> argparse.ArgumentParser:
+    """The command-line options every benchmark over these problems takes."""
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--problems", type=int, default=10)
     parser.add_argument("--waypoints", type=int, default=25)
-    parser.add_argument("--time-limit", type=float, default=10.0)
+    parser.add_argument("--time-limit", type=float, default=time_limit)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path)
-    args = parser.parse_args()
+    return parser
+
+
+def main():
+    args = problem_arguments(__doc__, time_limit=10.0).parse_args()
     runs = []
     started = time.perf_counter()
     for scenario in SCENARIOS:

@@ -43,7 +43,6 @@ pyproject.toml); keep it out of the main environment:
     /tmp/tessenv/bin/python benchmarks/tesseract_comparison.py [--problems 10] [--time-limit 5] [--goals joint pose]
 """
 
-import argparse
 import contextlib
 import ctypes
 import json
@@ -56,7 +55,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-from solver_benchmark import collision_free_problems
+from solver_benchmark import collision_free_problems, problem_arguments
 from tesseract_robotics.tesseract_command_language import (
     CartesianWaypoint,
     CartesianWaypointPoly_wrap_CartesianWaypoint,
@@ -392,12 +391,7 @@ def print_pose_table(runs: list[dict], unreachable: list[str], slack: float) -> 
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--problems", type=int, default=10)
-    parser.add_argument("--waypoints", type=int, default=25)
-    parser.add_argument("--time-limit", type=float, default=5.0)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path)
+    parser = problem_arguments(__doc__, time_limit=5.0)
     parser.add_argument("--goals", nargs="+", choices=tuple(GOAL_SCENARIOS), default=list(GOAL_SCENARIOS))
     # vgc ends its pose goals on the tolerance boundary, and calls them solved up to its constraint
     # tolerance (ENDPOINT_TOLERANCE) beyond it: by default both solvers are held to that rule.
