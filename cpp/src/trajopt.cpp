@@ -399,9 +399,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       const double worst = std::max(reached.collision_max, reached.goal_max);
       if (worst <= tolerance) break;
       // A penalty increase that cut the worst violation by less than a tenth met an infeasible
-      // stationary point: larger penalties only repeat it (replayed runs of the paper's scenes took
-      // 2-9% less time, with no success lost). A round of denser samples, where the dense check
-      // asks for one, may still leave it.
+      // stationary point: larger penalties rarely leave it (replayed runs of the paper's scenes took
+      // 0-9% less time, with no success lost; one straight-line cage problem of the solver benchmark
+      // is lost). A round of denser samples, where the dense check asks for one, may still leave it.
       if (worst > 0.9 * previous_worst) break;
       previous_worst = worst;
       penalty *= options.penalty_growth;
