@@ -3,7 +3,7 @@
 #include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/goals/GoalStates.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
-#include <ompl/datastructures/NearestNeighborsLinear.h>
+#include <ompl/datastructures/NearestNeighborsGNATNoThreadSafety.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
@@ -49,19 +49,22 @@ class SeededSimplifier : public og::PathSimplifier {
   }
 };
 
-/// Discrete checks at the planning resolution first (cheap rejection), then vgc's certified
-/// check (conservative advancement) for motions that pass: a tree edge is never a near miss.
+/// Discrete checks at the planning resolution, and, once `certifyAll(true)`, vgc's certified check
+/// (conservative advancement) of every motion that passes them.
 class CertifiedMotionValidator : public ob::DiscreteMotionValidator {
  public:
   CertifiedMotionValidator(const ob::SpaceInformationPtr& si,
                            std::function<bool(const ob::State*, const ob::State*)> certify)
       : ob::DiscreteMotionValidator(si), certify_(std::move(certify)) {}
+  void certifyAll(bool certify_all) { certify_all_ = certify_all; }
+  /// The certified check alone.
+  bool certified(const ob::State* s1, const ob::State* s2) const { return certify_(s1, s2); }
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
-    return ob::DiscreteMotionValidator::checkMotion(s1, s2) && certify_(s1, s2);
+    return ob::DiscreteMotionValidator::checkMotion(s1, s2) && (!certify_all_ || certify_(s1, s2));
   }
   bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
     if (!ob::DiscreteMotionValidator::checkMotion(s1, s2, last_valid)) return false;
-    if (certify_(s1, s2)) return true;
+    if (!certify_all_ || certify_(s1, s2)) return true;
     if (last_valid.first != nullptr) si_->copyState(last_valid.first, s1);
     last_valid.second = 0.0;
     return false;
@@ -69,6 +72,7 @@ class CertifiedMotionValidator : public ob::DiscreteMotionValidator {
 
  private:
   std::function<bool(const ob::State*, const ob::State*)> certify_;
+  bool certify_all_ = false;
 };
 
 void checkOptions(const RrtConnectOptions& options) {
@@ -142,12 +146,13 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     return robot.withinLimits(q) && !model.inCollision(q);
   });
   si->setStateValidityCheckingResolution(options.resolution);
-  si->setMotionValidator(std::make_shared<CertifiedMotionValidator>(si, [&](const ob::State* a, const ob::State* b) {
+  auto validator = std::make_shared<CertifiedMotionValidator>(si, [&](const ob::State* a, const ob::State* b) {
     Eigen::MatrixXd segment(2, robot.dof());
     segment.row(0) = toFull(a).transpose();
     segment.row(1) = toFull(b).transpose();
     return checkTrajectory(model, segment).valid;
-  }));
+  });
+  si->setMotionValidator(validator);
   si->setup();
 
   RrtConnectResult result;
@@ -173,13 +178,34 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   setup.setStartState(start_state);
   setup.setGoal(goal_states);
   auto planner = std::make_shared<og::RRTConnect>(si);
-  planner->setNearestNeighbors<ompl::NearestNeighborsLinear>();  // no hidden generators: seeded queries repeat
+  // GNAT's pivots come from an unseeded generator, but its nearest neighbours are exact (the same
+  // as a linear scan, unlike the approximate structures), so seeded queries still repeat.
+  planner->setNearestNeighbors<ompl::NearestNeighborsGNATNoThreadSafety>();
   if (options.range > 0.0) planner->setRange(options.range);
   setup.setPlanner(planner);
   const ob::PlannerTerminationCondition out_of_samples(
       [&] { return options.max_samples > 0 && *samples >= options.max_samples; });
-  const ob::PlannerStatus status = setup.solve(
-      ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(options.time_limit), out_of_samples));
+  auto certifiedPath = [&] {
+    const og::PathGeometric& found = setup.getSolutionPath();
+    for (std::size_t i = 0; i + 1 < found.getStateCount(); ++i) {
+      if (!validator->certified(found.getState(i), found.getState(i + 1))) return false;
+    }
+    return true;
+  };
+  // Tree edges pass the discrete check only, and the path found is certified edge by edge:
+  // certifying every tree edge took three quarters of the search time on MotionBenchMaker's
+  // bookshelf problems, and rejected no edge there. Should a path edge fail, the search reruns
+  // within the budget left with every edge certified, so no returned edge is a near miss.
+  ob::PlannerStatus status = ob::PlannerStatus::UNKNOWN;
+  for (const bool certify_all : {false, true}) {
+    validator->certifyAll(certify_all);
+    setup.clear();  // the planner's trees and the paths found
+    status = setup.solve(ob::plannerOrTerminationCondition(
+        ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples));
+    if (status != ob::PlannerStatus::EXACT_SOLUTION || certify_all || certifiedPath()) break;
+    status = ob::PlannerStatus::UNKNOWN;
+  }
+  validator->certifyAll(true);  // the simplifier's shortcuts are certified
   result.samples = *samples;
   // OMPL reports any early stop as a timeout (or an approximate solution): a spent budget is told apart.
   result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();

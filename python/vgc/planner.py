@@ -41,7 +41,7 @@ class PlannerOptions:
     time_limit: float = 30.0  # Wall-clock budget of the whole query (s).
     safety_distance: float = 0.01  # d_safe of TrajOpt against obstacles and the robot itself (m).
     rrt_time_limit: float = 5.0  # RRT-Connect (baseline, initialisation): time cap per call (s), within time_limit.
-    rrt_max_samples: int = 20000  # RRT-Connect's budget (1 to 1e8 samples; 2 s on the benchmark machine): it repeats.
+    rrt_max_samples: int = 60000  # RRT-Connect's budget (1 to 1e8 samples; 1.8 s on Box Shelf here): it repeats.
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.

@@ -61,6 +61,24 @@ TEST(RrtConnect, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
   EXPECT_EQ(stopped.samples, options.max_samples);
 }
 
+TEST(RrtConnect, APathThroughAWallTheDiscreteChecksMissIsNotReturned) {
+  // A 1 mm wall across the slider's only way: at a coarse resolution the discrete checks step
+  // over it, so only the certified check of the path's edges can see that no path exists.
+  const auto robot = test::slider();
+  WorldObject wall{"wall", Shape::box(0.001, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  const Eigen::VectorXd start = Eigen::VectorXd::Constant(1, -1.5);
+  const Eigen::VectorXd goal = Eigen::VectorXd::Constant(1, 1.5);
+  RrtConnectOptions options;
+  options.resolution = 0.2;
+  options.max_samples = 500;
+  const RrtConnectResult open = planRrtConnect(CollisionModel(robot, {}), {0}, start, {goal}, options);
+  ASSERT_TRUE(open.success) << open.status;
+  const RrtConnectResult walled = planRrtConnect(CollisionModel(robot, {wall}), {0}, start, {goal}, options);
+  EXPECT_FALSE(walled.success);
+  EXPECT_EQ(walled.status, "sample_limit");  // the search went on with certified edges
+  EXPECT_EQ(walled.samples, options.max_samples);
+}
+
 TEST(RrtConnect, InvalidGoalsAndStartsAreReported) {
   const auto robot = test::fetch();
   WorldObject block{"block", Shape::box(3.0, 3.0, 3.0), Eigen::Isometry3d::Identity()};

@@ -43,7 +43,7 @@ struct TrajOptOptions {
   CostWeights weights;                           ///< Cost weights (the reported cost always uses 1, 1, 1).
   double safety_distance = 0.01;                 ///< d_safe: every pair keeps at least this signed distance (m).
   std::map<int, double> object_safety_distance;  ///< d_safe per world object index (e.g. a grasp target).
-  double activation_margin = 0.05;               ///< Distances are computed up to d_safe plus this (m).
+  double activation_margin = 0.03;               ///< Distances are computed up to d_safe plus this (m).
   int interpolation_steps = 2;                   ///< Collision constraints at this many points between waypoints.
   double position_tolerance = 1e-3;              ///< Pose goal: allowed position error (m).
   double orientation_tolerance = 1e-2;           ///< Pose goal: allowed rotation error (rad, per axis of the log map).
