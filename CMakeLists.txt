@@ -31,6 +31,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# SuiteSparse's AMD ordering and LDL factorisation solve Ipopt's linear systems (ipopt_linear_solver.hpp).
+find_path(SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(AMD_LIBRARY amd REQUIRED)
+find_library(LDL_LIBRARY ldl REQUIRED)
 
 add_library(vgc_core STATIC
   cpp/src/geometry.cpp
@@ -39,13 +43,15 @@ add_library(vgc_core STATIC
   cpp/src/inverse_kinematics.cpp
   cpp/src/collision.cpp
   cpp/src/trajectory_check.cpp
+  cpp/src/ipopt_linear_solver.cpp
   cpp/src/trajopt.cpp
   cpp/src/rrt_connect.cpp
 )
 target_include_directories(vgc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${orocos_kdl_INCLUDE_DIRS}
                                            ${OMPL_INCLUDE_DIRS})
+target_include_directories(vgc_core PRIVATE ${SUITESPARSE_INCLUDE_DIR})
 target_link_libraries(vgc_core PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} fcl PkgConfig::URDFDOM PkgConfig::TINYXML2
-                      PkgConfig::IPOPT ${OMPL_LIBRARIES} Boost::serialization Boost::filesystem Boost::system)
+                      PkgConfig::IPOPT ${OMPL_LIBRARIES} Boost::serialization Boost::filesystem Boost::system ${AMD_LIBRARY} ${LDL_LIBRARY})
 target_compile_options(vgc_core PRIVATE -Wall -Wextra)
 
 # Paths the tests and benchmarks read: the shipped robot model and the read-only shared material.

@@ -7,7 +7,7 @@ packages=(
   libeigen3-dev
   liborocos-kdl-dev liburdfdom-dev libtinyxml2-dev
   libfcl-dev libccd-dev
-  coinor-libipopt-dev libblas-dev liblapack-dev
+  coinor-libipopt-dev libsuitesparse-dev libblas-dev liblapack-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
 )
 

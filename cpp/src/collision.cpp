@@ -227,7 +227,7 @@ void CollisionModel::computeReach() {
       if (joint >= 0) {
         impl_->reach(joint, p) = robot_->joints()[joint].type == JointType::Prismatic ? 1.0 : lever;
       }
-      lever += links[link].segment.getFrameToTip().p.Norm();
+      lever += links[link].origin.p.Norm();
     }
   }
 }

@@ -16,6 +16,20 @@ Eigen::Isometry3d toEigen(const KDL::Frame& frame) {
 
 Eigen::Vector3d toEigen(const KDL::Vector& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
 
+/// A link's pose in its parent's frame. Not KDL::Segment::pose: KDL::Joint caches its last rotation
+/// in mutable members, a data race when threads share a robot (seen: wrong poses under two threads).
+KDL::Frame localPose(const Link& link, double position) {
+  const KDL::Joint& joint = link.segment.getJoint();
+  switch (joint.getType()) {
+    case KDL::Joint::RotAxis:
+      return KDL::Frame(KDL::Rotation::Rot2(joint.JointAxis(), position) * link.origin.M, link.origin.p);
+    case KDL::Joint::TransAxis:
+      return KDL::Frame(link.origin.M, link.origin.p + joint.JointAxis() * position);
+    default:
+      return link.origin;
+  }
+}
+
 }  // namespace
 
 std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q) {
@@ -25,7 +39,7 @@ std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::V
   for (std::size_t i = 0; i < links.size(); ++i) {
     const Link& link = links[i];
     const double position = link.joint >= 0 ? q[link.joint] : 0.0;
-    const Eigen::Isometry3d local = toEigen(link.segment.pose(position));
+    const Eigen::Isometry3d local = toEigen(localPose(link, position));
     poses[i] = link.parent >= 0 ? poses[link.parent] * local : local;
   }
   return poses;

@@ -290,6 +290,7 @@ class RobotModelReader {
       }
     }
     entry.segment = KDL::Segment(link.name, kdl_joint, origin);
+    entry.origin = origin;
     if (parent >= 0) model.tree_.addSegment(entry.segment, model.links_[parent].name);
     for (std::size_t i = 0; i < link.collision_array.size(); ++i) {
       const auto& collision = link.collision_array[i];

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <numeric>
 
+#include "ipopt_linear_solver.hpp"
 #include "trajopt_sqp.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/inverse_kinematics.hpp"
@@ -20,20 +21,22 @@ namespace vgc {
 
 namespace {
 
-/// Debian's Ipopt solves its linear systems with sequential MUMPS, whose global state makes
-/// concurrent solves crash (seen: "Attempt to DEALLOCATE unallocated 'load_flops'"), so Ipopt runs
-/// one solve at a time in a process; collision queries between the solves run concurrently.
+/// Guards setting up and tearing down Ipopt applications, which Ipopt 3.11 does not document as
+/// thread-safe (it is cheap: once per solveTrajOpt call). The solves themselves run concurrently:
+/// with vgc's linear solver (ipopt_linear_solver.hpp) each one's state is its own.
 std::mutex ipopt_mutex;
 
 using detail::ConvexSubproblem;
 using detail::costMatrix;
+using detail::kLdlLinearSolver;
 using detail::Linearisation;
 using detail::Problem;
 using detail::rotationError;
 using detail::Sample;
+using detail::useLdlLinearSolver;
 using detail::Violation;
 
-/// Ipopt set up for the convex subproblems, used (and created and destroyed) under the mutex.
+/// Ipopt set up for the convex subproblems (created and destroyed under the mutex).
 class QpSolver {
  public:
   QpSolver(int print_level) {
@@ -51,11 +54,12 @@ class QpSolver {
     // predictor-corrector, at the same success and costs within 1% (median).
     set &= options.SetStringValue("mehrotra_algorithm", "no");
     set &= options.SetNumericValue("mu_init", 1e-3);
-    // MUMPS's fixed costs dominate these small systems: without its scalings, Ipopt's least-squares
-    // multiplier estimate and a compulsory refinement step per solve, the replayed runs of our
-    // method on three paper scenes took 21-32% less time, with the same outcomes and costs.
-    set &= options.SetIntegerValue("mumps_scaling", 0);
-    set &= options.SetIntegerValue("mumps_permuting_scaling", 0);
+    useLdlLinearSolver();
+    set &= options.SetStringValue("linear_solver", kLdlLinearSolver);
+    set &= options.SetNumericValue("ma27_la_init_factor", 1.0);  // the analysis asks for exactly what it needs
+    set &= options.SetNumericValue("ma27_liw_init_factor", 1.0);
+    // Neither Ipopt's least-squares multiplier estimate nor a compulsory refinement step per solve:
+    // the same outcomes and, with vgc's solver, times within the noise (with MUMPS: 21-32% less).
     set &= options.SetNumericValue("constr_mult_init_max", 0.0);
     set &= options.SetIntegerValue("min_refinement_steps", 0);
     set &= options.SetStringValue("hessian_constant", "yes");
@@ -73,10 +77,10 @@ class QpSolver {
   QpSolver& operator=(const QpSolver&) = delete;
 
   bool ready() const { return ready_; }
-  /// One QP within `seconds`. Debian 12's Ipopt (3.11) knows no wall-clock limit, only the
-  /// process's CPU time, which bounds the wall time while this solve holds the lock.
+  /// One QP within `seconds`. Debian 12's Ipopt (3.11) knows no wall-clock limit, only the CPU
+  /// time of the process (all its threads), which bounds the wall time unless other processes
+  /// take the cores.
   Ipopt::ApplicationReturnStatus solve(const Ipopt::SmartPtr<Ipopt::TNLP>& qp, double seconds) {
-    const std::lock_guard<std::mutex> lock(ipopt_mutex);
     app_->Options()->SetNumericValue("max_cpu_time", std::max(seconds, 1e-3));
     return app_->OptimizeTNLP(qp);
   }
@@ -138,8 +142,8 @@ void checkWeights(const CostWeights& weights, const std::string& source) {
   }
 }
 
-/// Collision samples inside one segment, at most: a QP with a few hundred samples per segment can
-/// take minutes in one MUMPS factorisation (beyond any time limit) or crash Ipopt.
+/// Collision samples inside one segment, at most: a few hundred per segment make QPs of thousands of
+/// rows, whose factorisations cannot be interrupted (with MUMPS: minutes, or a crash of Ipopt).
 constexpr int kMaxSegmentSamples = 64;
 
 /// Throws InvalidInput naming the first field out of range. The upper bounds keep the QPs' numbers

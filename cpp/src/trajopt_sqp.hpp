@@ -17,7 +17,7 @@ namespace vgc::detail {
 
 using Ipopt::Index;
 using Ipopt::Number;
-constexpr double kInfinity = 1e19;  // Ipopt's default "no bound"
+constexpr double kInfinity = 1e19;        // Ipopt's default "no bound"
 constexpr std::size_t kMaxQpRows = 2000;  // collision rows per QP (see ConvexSubproblem)
 
 /// N x N matrix P with cost = sum over joints of q^T P q (q: one joint's column of waypoints).
@@ -205,8 +205,8 @@ class ConvexSubproblem : public Ipopt::TNLP {
       : p_(problem), lin_(linearisation), around_(around), penalty_(penalty), trust_(trust_region) {
     nx_ = (p_.n - 1) * p_.m;
     // A row that cannot turn positive anywhere in the trust region adds nothing to the model: leave
-    // it out. Past kMaxQpRows, keep the rows that can turn most positive: one MUMPS factorisation
-    // cannot be interrupted, and its time grows with the rows (the merit still sees every pair).
+    // it out. Past kMaxQpRows, keep the rows that can turn most positive: one factorisation cannot
+    // be interrupted, and its time grows with the rows (the merit still sees every pair).
     std::vector<std::pair<double, const CollisionRow*>> candidates;
     for (const auto& row : lin_.collisions) {
       const auto [wa, wb] = sampleWeights(row.sample);

@@ -167,7 +167,7 @@ def parser() -> argparse.ArgumentParser:
     plan_command.add_argument("--seed", type=int, default=0)
     plan_command.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds")
     plan_command.add_argument("--batch", type=int, default=1, help="grasps tried side by side per outer iteration")
-    plan_command.add_argument("--workers", type=int, default=1, help="processes running a batch's TrajOpt runs")
+    plan_command.add_argument("--workers", type=int, default=1, help="threads running a batch's TrajOpt runs")
     plan_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     plan_command.add_argument("--record", help="write a rerun recording (.rrd) of the whole plan here")
     plan_command.set_defaults(run=_plan)

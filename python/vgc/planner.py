@@ -5,9 +5,8 @@ Every method is a pure function of (scene, target, options, seed) and returns a 
 record per TrajOpt run. `plan` is the entry point; docs/grasps.md explains the algorithm.
 """
 
-import multiprocessing
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -15,7 +14,6 @@ import numpy as np
 from . import _core
 from .errors import invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
-from .robot import robot_by_name
 from .scene import Scene
 from .solvers import PlanResult, resample
 
@@ -46,7 +44,7 @@ class PlannerOptions:
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
     batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
-    workers: int = 1  # Processes evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
+    workers: int = 1  # Threads evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
     grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
@@ -106,7 +104,7 @@ class _Outcome:
 
 @dataclass(frozen=True)
 class _Solver:
-    """Everything a TrajOpt run needs besides the run itself; rebuilt in each worker process."""
+    """Everything a TrajOpt run needs besides the run itself; the worker threads share it."""
 
     scene: Scene
     joints: list
@@ -114,22 +112,6 @@ class _Solver:
     target_index: int
     clearance: float
     options: PlannerOptions
-
-    def __getstate__(self):
-        # The robot and collision model are C++ objects: send the scene as data and rebuild them.
-        scene = self.scene
-        spec = (scene.name, scene.robot_name, scene.start, scene.group, scene.objects, scene.target)
-        return {
-            "spec": spec,
-            **{k: getattr(self, k) for k in ("joints", "link", "target_index", "clearance")},
-            "options": self.options,
-        }
-
-    def __setstate__(self, state):
-        name, robot_name, start, group, objects, target = state.pop("spec")
-        scene = Scene(name, robot_by_name(robot_name), robot_name, start, group, objects, target)
-        for key, value in {"scene": scene, **state}.items():
-            object.__setattr__(self, key, value)
 
     def run(self, run: _Run, deadline: float) -> _Outcome:
         """One TrajOpt run (after its RRT-Connect initialisation, if any), stopped at `deadline`
@@ -204,18 +186,6 @@ def _rrt_options(seed: int, time_limit: float, waypoints: int, max_samples: int)
     return options
 
 
-_worker_solver: _Solver | None = None
-
-
-def _start_worker(solver: _Solver) -> None:
-    global _worker_solver
-    _worker_solver = solver
-
-
-def _run_in_worker(job: tuple[_Run, float]) -> _Outcome:
-    return _worker_solver.run(*job)
-
-
 @dataclass
 class _Query:
     """What every method shares: the scene, its target, the sampler, the clock and the run log."""
@@ -228,7 +198,7 @@ class _Query:
     started: float
     solver: _Solver
     recording: object = None
-    pool: ProcessPoolExecutor | None = None
+    pool: ThreadPoolExecutor | None = None
     runs: list = field(default_factory=list)
 
     @property
@@ -243,12 +213,12 @@ class _Query:
         return self.options.time_limit - (time.perf_counter() - self.started)
 
     def trajopt(self, runs: list[_Run]) -> list[_Outcome]:
-        """TrajOpt runs, side by side in the worker processes when there are several, all within
-        the query's time budget."""
-        deadline = time.time() + self.remaining()  # wall clock: the workers share it
+        """TrajOpt runs, side by side in the worker threads when there are several, all within the
+        query's time budget."""
+        deadline = time.time() + self.remaining()
         if self.pool is None or len(runs) == 1:
             return [self.solver.run(run, deadline) for run in runs]
-        return list(self.pool.map(_run_in_worker, [(run, deadline) for run in runs]))
+        return list(self.pool.map(lambda run: self.solver.run(run, deadline), runs))
 
     def facing(self, start_group: np.ndarray, grasp: Grasp) -> Grasp:
         """Of the grasp and its symmetric twin (the pads swapped), the one nearer the gripper's
@@ -322,10 +292,8 @@ def plan(
         "vg_multi": lambda q: _variable_goal(q, options.multi_grasps),
     }[method]
     if options.workers > 1 and method in ("ours", "vg_multi"):
-        # Ipopt runs one solve at a time per process (see trajopt.cpp), so parallel runs need processes.
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["vgc.planner"])
-        with ProcessPoolExecutor(options.workers, context, initializer=_start_worker, initargs=(solver,)) as pool:
+        # The solvers release the GIL, and Ipopt solves run concurrently with vgc's linear solver.
+        with ThreadPoolExecutor(options.workers) as pool:
             query.pool = pool
             trajectory, grasp, status, message = run(query)
     else:

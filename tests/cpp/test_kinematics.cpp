@@ -2,6 +2,7 @@
 
 #include <kdl/treefksolverpos_recursive.hpp>
 #include <kdl/treejnttojacsolver.hpp>
+#include <thread>
 
 #include "support.hpp"
 #include "vgc/errors.hpp"
@@ -44,6 +45,32 @@ TEST(Kinematics, MatchesKdlTreeSolver) {
       for (int r = 0; r < 3; ++r) {
         EXPECT_NEAR(poses[i].translation()[r], frame.p[r], 1e-12);
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(poses[i].linear()(r, c), frame.M(r, c), 1e-12);
+      }
+    }
+  }
+}
+
+TEST(Kinematics, ThreadsSharingARobotGetTheSerialPoses) {
+  const auto robot = test::fetch();
+  std::mt19937_64 generator(3);
+  std::vector<std::vector<Eigen::VectorXd>> configurations(2);
+  for (auto& list : configurations) {
+    for (int k = 0; k < 2000; ++k) list.push_back(test::randomConfiguration(*robot, generator));
+  }
+  auto poses_of = [&](const std::vector<Eigen::VectorXd>& list) {
+    std::vector<std::vector<Eigen::Isometry3d>> poses;
+    for (const auto& q : list) poses.push_back(linkPoses(*robot, q));
+    return poses;
+  };
+  std::vector<std::vector<std::vector<Eigen::Isometry3d>>> serial, concurrent(2);
+  for (const auto& list : configurations) serial.push_back(poses_of(list));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t) threads.emplace_back([&, t] { concurrent[t] = poses_of(configurations[t]); });
+  for (auto& thread : threads) thread.join();
+  for (int t = 0; t < 2; ++t) {
+    for (std::size_t k = 0; k < serial[t].size(); ++k) {
+      for (std::size_t i = 0; i < serial[t][k].size(); ++i) {
+        ASSERT_TRUE(serial[t][k][i].matrix() == concurrent[t][k][i].matrix()) << "thread " << t << " pose " << k;
       }
     }
   }

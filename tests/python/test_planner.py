@@ -253,7 +253,7 @@ def test_a_plan_is_recorded_step_by_step(tmp_path):
 
 def test_parallel_batches_give_the_serial_answer():
     # A batch's grasps are sampled in order and its results processed in order, so the worker
-    # processes change only the wall time, never the answer.
+    # threads change only the wall time, never the answer.
     scene = vgc.load_scene("cylinder_2")
     serial = plan(scene, method="ours", seed=4, options=planner_options(batch=2, max_iterations=6))
     parallel = plan(scene, method="ours", seed=4, options=planner_options(batch=2, max_iterations=6, workers=2))

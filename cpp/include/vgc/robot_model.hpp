@@ -34,6 +34,7 @@ struct Link {
   int joint = -1;                    ///< Index of the movable joint above this link (-1 if fixed or root).
   std::string parent_joint;          ///< Name of the URDF joint above this link (empty for the root).
   KDL::Segment segment;              ///< Joint and fixed offset from the parent link frame.
+  KDL::Frame origin;                 ///< This link's frame in its parent's with the joint at zero.
   std::vector<Primitive> collision;  ///< Collision primitives in the link frame.
 };
 
