@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <numeric>
 #include <vector>
 
 extern "C" {
@@ -35,8 +36,21 @@ struct Columns {
   std::vector<double> x;
 };
 
-/// Columns of the triplets (1-based), or an empty result when an index is out of range.
-bool assemble(int n, int nz, const int* irn, const int* icn, const double* values, Columns& out) {
+/// Work arrays of a thread's factorisations, kept between calls: an SQP makes thousands of them.
+struct Scratch {
+  Columns matrix;
+  std::vector<int> next, pinv, pattern, flag, fill;
+  std::vector<double> y;
+};
+
+Scratch& scratch() {
+  thread_local Scratch instance;
+  return instance;
+}
+
+/// Columns of the triplets (1-based); false when an index is out of range.
+bool assemble(int n, int nz, const int* irn, const int* icn, const double* values, Columns& out,
+              std::vector<int>& next) {
   out.p.assign(n + 1, 0);
   for (int e = 0; e < nz; ++e) {
     const int r = irn[e] - 1, c = icn[e] - 1;
@@ -45,7 +59,7 @@ bool assemble(int n, int nz, const int* irn, const int* icn, const double* value
     if (r != c) ++out.p[r + 1];
   }
   for (int k = 0; k < n; ++k) out.p[k + 1] += out.p[k];
-  std::vector<int> next(out.p.begin(), out.p.end() - 1);
+  next.assign(out.p.begin(), out.p.end() - 1);
   out.i.resize(out.p[n]);
   out.x.resize(values != nullptr ? out.p[n] : 0);
   for (int e = 0; e < nz; ++e) {
@@ -71,8 +85,9 @@ void ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int*, int*, i
   std::fill(info, info + 20, 0);
   *nsteps = 1;
   *ops = 0.0;
-  Columns a;
-  if (!assemble(n, nz, irn, icn, nullptr, a)) {
+  Scratch& work = scratch();
+  Columns& a = work.matrix;
+  if (!assemble(n, nz, irn, icn, nullptr, a, work.next)) {
     info[0] = 1;  // MA27's flag for an index out of range
     return;
   }
@@ -85,8 +100,9 @@ void ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int*, int*, i
   }
   int* const parent = ikeep + n;
   int* const counts = ikeep + 2 * n;
-  std::vector<int> lp(n + 1), flag(n), pinv(n);
-  ldl_symbolic(n, a.p.data(), a.i.data(), lp.data(), parent, counts, flag.data(), ikeep, pinv.data());
+  std::vector<int> lp(n + 1);
+  work.flag.resize(n), work.pinv.resize(n);
+  ldl_symbolic(n, a.p.data(), a.i.data(), lp.data(), parent, counts, work.flag.data(), ikeep, work.pinv.data());
   const int nnz_l = lp[n];
   *ops = statistics[AMD_NMULTSUBS_LDL];
   info[4] = realsNeeded(n, nnz_l);
@@ -97,15 +113,14 @@ void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io,
             int*, int* maxfrt, int*, int*, double*, int* info) {
   const int n = *n_in, nz = *nz_in;
   std::fill(info, info + 20, 0);
-  Columns a;
-  if (!assemble(n, nz, irn, icn, a_io, a)) {
+  Scratch& work = scratch();
+  Columns& a = work.matrix;
+  if (!assemble(n, nz, irn, icn, a_io, a, work.next)) {
     info[0] = 1;
     return;
   }
   const int* const counts = ikeep + 2 * n;
-  std::vector<int> lp(n + 1, 0), pinv(n);
-  for (int k = 0; k < n; ++k) lp[k + 1] = lp[k] + counts[k], pinv[ikeep[k]] = k;
-  const int nnz_l = lp[n];
+  const int nnz_l = std::accumulate(counts, counts + n, 0);
   if (*liw < integersNeeded(n, nnz_l)) {
     info[0] = -3, info[1] = integersNeeded(n, nnz_l);
     return;
@@ -115,17 +130,18 @@ void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io,
     return;
   }
   iw[0] = n, iw[1] = nnz_l;
-  int* const lp_out = iw + kHeader;
-  int* const li = lp_out + n + 1;
+  int* const lp = iw + kHeader;
+  int* const li = lp + n + 1;
   int* const perm = li + nnz_l;
-  std::copy(lp.begin(), lp.end(), lp_out);
+  work.pinv.resize(n);
+  lp[0] = 0;
+  for (int k = 0; k < n; ++k) lp[k + 1] = lp[k] + counts[k], work.pinv[ikeep[k]] = k;
   std::copy(ikeep, ikeep + n, perm);
   double* const lx = a_io;
   double* const d = a_io + nnz_l;
-  std::vector<double> y(n);
-  std::vector<int> pattern(n), flag(n), column_fill(n);
-  const int rank = ldl_numeric(n, a.p.data(), a.i.data(), a.x.data(), lp_out, ikeep + n, column_fill.data(), li, lx, d,
-                               y.data(), pattern.data(), flag.data(), perm, pinv.data());
+  work.y.resize(n), work.pattern.resize(n), work.flag.resize(n), work.fill.resize(n);
+  const int rank = ldl_numeric(n, a.p.data(), a.i.data(), a.x.data(), lp, ikeep + n, work.fill.data(), li, lx, d,
+                               work.y.data(), work.pattern.data(), work.flag.data(), perm, work.pinv.data());
   *maxfrt = n;  // the solve's work array W: one vector
   // A zero pivot, or one that overflowed, is a singular matrix to Ipopt, which then perturbs it.
   if (rank < n || !std::all_of(d, d + n, [](double v) { return std::isfinite(v); })) {

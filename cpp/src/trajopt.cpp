@@ -351,6 +351,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   double penalty = options.penalty;
   double trust = options.trust_region;
   bool out_of_budget = false;
+  bool segments_certified = false;  // the last round's per-segment dense checks all passed on q
   result.status = "converged";
   std::vector<Sample> samples = makeSamples(waypoints, steps);
   for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
@@ -363,9 +364,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
           break;
         }
         ++result.iterations;
-        const Violation current = detail::violation(problem, samples, q);
-        const double merit = detail::merit(problem, q, current, penalty);
         const Linearisation linearisation = detail::linearise(problem, samples, q);
+        const Violation current = detail::violation(linearisation);
+        const double merit = detail::merit(problem, q, current, penalty);
         if (options.print_level > 0) {
           std::fprintf(stderr,
                        "sqp %3d merit %.5g cost %.5g collision %.4g goal %.4g penalty %.3g trust %.3g rows %zu\n",
@@ -419,7 +420,10 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
         densified = true;
       }
     }
-    if (!densified) break;
+    if (!densified) {
+      segments_certified = true;
+      break;
+    }
     samples = makeSamples(waypoints, steps);
   }
 
@@ -455,7 +459,11 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   }
   result.constraint_violation =
       std::max({result.collision_violation, goal_excess, result.joint_limit_violation, result.step_violation, 0.0});
-  const TrajectoryCheck check = checkTrajectory(model, full);
+  // The whole-trajectory check is the per-segment checks together: run it only when they did not
+  // all pass (its reason names the first failure).
+  TrajectoryCheck check;
+  check.valid = segments_certified;
+  if (!segments_certified) check = checkTrajectory(model, full);
   result.dense_check_passed = check.valid;
   result.success = result.constraint_violation <= tolerance && check.valid;
   if (!result.success) {

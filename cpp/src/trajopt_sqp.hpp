@@ -171,21 +171,35 @@ struct Violation {
   double goal_sum = 0.0, goal_max = 0.0;
 };
 
-inline Violation violation(const Problem& p, const std::vector<Sample>& samples, const Eigen::MatrixXd& q) {
-  Violation v;
-  for (const auto& sample : samples) {
-    for (const auto& entry : p.model.signedDistances(p.configuration(q, sample), p.cutoff(), false)) {
-      const double shortfall = std::max(0.0, p.requiredClearance(entry) - entry.distance);
-      v.collision_sum += shortfall;
-      v.collision_max = std::max(v.collision_max, shortfall);
-    }
-  }
-  const GoalRows goal = goalRows(p, q, false);
+inline void addGoalExcess(const GoalRows& goal, Violation& v) {
   for (int i = 0; i < goal.error.size(); ++i) {
     const double excess = std::max(0.0, std::abs(goal.error[i]) - goal.tolerance[i]);
     v.goal_sum += excess;
     v.goal_max = std::max(v.goal_max, excess);
   }
+}
+
+inline void addShortfall(double shortfall, Violation& v) {
+  v.collision_sum += shortfall;
+  v.collision_max = std::max(v.collision_max, shortfall);
+}
+
+inline Violation violation(const Problem& p, const std::vector<Sample>& samples, const Eigen::MatrixXd& q) {
+  Violation v;
+  for (const auto& sample : samples) {
+    for (const auto& entry : p.model.signedDistances(p.configuration(q, sample), p.cutoff(), false)) {
+      addShortfall(std::max(0.0, p.requiredClearance(entry) - entry.distance), v);
+    }
+  }
+  addGoalExcess(goalRows(p, q, false), v);
+  return v;
+}
+
+/// The same violation, read off a linearisation at q: its rows are the same pairs and values.
+inline Violation violation(const Linearisation& linearisation) {
+  Violation v;
+  for (const auto& row : linearisation.collisions) addShortfall(std::max(0.0, row.value), v);
+  addGoalExcess(linearisation.goal, v);
   return v;
 }
 
