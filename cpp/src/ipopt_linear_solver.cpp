@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
-#include <numeric>
 #include <vector>
 
 extern "C" {
@@ -20,27 +19,35 @@ namespace {
 // The MA27 calling convention, as Ipopt's Ma27TSolverInterface uses it: the analysis gets the
 // pattern (1-based triplets, either triangle, duplicates summed) and keeps the pivot order in IKEEP;
 // each factorisation gets the values in A(1:NZ) and leaves the factors in A and IW, which Ipopt
-// sizes from INFO(5) and INFO(6) of the analysis and hands to every solve. Only IKEEP (3n), A and
-// IW live from one call to the next.
+// sizes from INFO(5) and INFO(6) of the analysis and hands to every solve.
 //
-// IKEEP after the analysis: the AMD order P, the elimination tree's parents, L's column counts.
+// IKEEP after the analysis: the AMD order P (MA27's pivot order; Ipopt only keeps it).
 // IW after a factorisation: n, nnz(L), Lp (n + 1), Li (nnz(L)), P (n). A: Lx (nnz(L)), D (n).
 constexpr int kHeader = 2;
 
 int integersNeeded(int n, int nnz_l) { return kHeader + (n + 1) + nnz_l + n; }
 int realsNeeded(int n, int nnz_l) { return nnz_l + n; }
 
-/// The full symmetric matrix (both triangles, duplicates kept: LDL sums them) in compressed columns.
-struct Columns {
-  std::vector<int> p, i;
-  std::vector<double> x;
+/// The analysis of one pattern, and where each of its triplets goes in the permuted matrix P A P'
+/// (upper triangle, compressed columns, duplicates in slots of their own: LDL sums them).
+///
+/// A thread keeps the last one it made: the SQP's consecutive QPs, and every factorisation of one
+/// QP, mostly share their pattern, and then neither the ordering nor the permutation is redone.
+struct Analysis {
+  int n = -1;
+  std::vector<int> rows, columns;       // the pattern as given (1-based)
+  std::vector<int> order;               // P: the AMD order
+  std::vector<int> parent, lp;          // elimination tree, L's column starts
+  std::vector<int> permuted_p, permuted_i, slot;
+  double ops = 0.0;
+  int nnzL() const { return lp[n]; }
 };
 
 /// Work arrays of a thread's factorisations, kept between calls: an SQP makes thousands of them.
 struct Scratch {
-  Columns matrix;
-  std::vector<int> next, pinv, pattern, flag, fill;
-  std::vector<double> y;
+  Analysis analysis;
+  std::vector<int> both_p, both_i, next, pinv, pattern, flag, fill;
+  std::vector<double> x, y;
 };
 
 Scratch& scratch() {
@@ -48,30 +55,62 @@ Scratch& scratch() {
   return instance;
 }
 
-/// Columns of the triplets (1-based); false when an index is out of range.
-bool assemble(int n, int nz, const int* irn, const int* icn, const double* values, Columns& out,
-              std::vector<int>& next) {
-  out.p.assign(n + 1, 0);
+/// The thread's analysis of the pattern, made now unless it is the last one. Returns 0, or MA27's
+/// INFO(1) for the failure: 1 for an index out of range, -1 when AMD fails.
+int analyse(int n, int nz, const int* irn, const int* icn, Scratch& work) {
+  Analysis& a = work.analysis;
+  if (a.n == n && static_cast<int>(a.rows.size()) == nz && std::equal(irn, irn + nz, a.rows.begin()) &&
+      std::equal(icn, icn + nz, a.columns.begin())) {
+    return 0;
+  }
+  a.n = -1;  // until the analysis below is complete
+  // Both triangles, which AMD orders best.
+  work.both_p.assign(n + 1, 0);
   for (int e = 0; e < nz; ++e) {
     const int r = irn[e] - 1, c = icn[e] - 1;
-    if (r < 0 || r >= n || c < 0 || c >= n) return false;
-    ++out.p[c + 1];
-    if (r != c) ++out.p[r + 1];
+    if (r < 0 || r >= n || c < 0 || c >= n) return 1;
+    ++work.both_p[c + 1];
+    if (r != c) ++work.both_p[r + 1];
   }
-  for (int k = 0; k < n; ++k) out.p[k + 1] += out.p[k];
-  next.assign(out.p.begin(), out.p.end() - 1);
-  out.i.resize(out.p[n]);
-  out.x.resize(values != nullptr ? out.p[n] : 0);
+  for (int k = 0; k < n; ++k) work.both_p[k + 1] += work.both_p[k];
+  work.next.assign(work.both_p.begin(), work.both_p.end() - 1);
+  work.both_i.resize(work.both_p[n]);
   for (int e = 0; e < nz; ++e) {
     const int r = irn[e] - 1, c = icn[e] - 1;
-    for (const auto& [row, column] : {std::pair{r, c}, std::pair{c, r}}) {
-      const int slot = next[column]++;
-      out.i[slot] = row;
-      if (values != nullptr) out.x[slot] = values[e];
-      if (r == c) break;
-    }
+    work.both_i[work.next[c]++] = r;
+    if (r != c) work.both_i[work.next[r]++] = c;
   }
-  return true;
+  a.order.resize(n);
+  double control[AMD_CONTROL], statistics[AMD_INFO];
+  amd_defaults(control);
+  const int status = amd_order(n, work.both_p.data(), work.both_i.data(), a.order.data(), control, statistics);
+  if (status != AMD_OK && status != AMD_OK_BUT_JUMBLED) return -1;
+  a.ops = statistics[AMD_NMULTSUBS_LDL];
+  // P A P', upper triangle: triplet (r, c) lands in column max(P'r, P'c).
+  work.pinv.resize(n);
+  for (int k = 0; k < n; ++k) work.pinv[a.order[k]] = k;
+  a.permuted_p.assign(n + 1, 0);
+  a.slot.resize(nz);
+  for (int e = 0; e < nz; ++e) {
+    const int r = work.pinv[irn[e] - 1], c = work.pinv[icn[e] - 1];
+    ++a.permuted_p[std::max(r, c) + 1];
+  }
+  for (int k = 0; k < n; ++k) a.permuted_p[k + 1] += a.permuted_p[k];
+  work.next.assign(a.permuted_p.begin(), a.permuted_p.end() - 1);
+  a.permuted_i.resize(nz);
+  for (int e = 0; e < nz; ++e) {
+    const int r = work.pinv[irn[e] - 1], c = work.pinv[icn[e] - 1];
+    a.slot[e] = work.next[std::max(r, c)]++;
+    a.permuted_i[a.slot[e]] = std::min(r, c);
+  }
+  a.parent.resize(n), a.lp.resize(n + 1);
+  work.flag.resize(n), work.fill.resize(n);
+  ldl_symbolic(n, a.permuted_p.data(), a.permuted_i.data(), a.lp.data(), a.parent.data(), work.fill.data(),
+               work.flag.data(), nullptr, nullptr);
+  a.rows.assign(irn, irn + nz);
+  a.columns.assign(icn, icn + nz);
+  a.n = n;
+  return 0;
 }
 
 void ma27id(int* icntl, double* cntl) {
@@ -86,41 +125,26 @@ void ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int*, int*, i
   *nsteps = 1;
   *ops = 0.0;
   Scratch& work = scratch();
-  Columns& a = work.matrix;
-  if (!assemble(n, nz, irn, icn, nullptr, a, work.next)) {
-    info[0] = 1;  // MA27's flag for an index out of range
-    return;
-  }
-  double control[AMD_CONTROL], statistics[AMD_INFO];
-  amd_defaults(control);
-  const int status = amd_order(n, a.p.data(), a.i.data(), ikeep, control, statistics);
-  if (status != AMD_OK && status != AMD_OK_BUT_JUMBLED) {
-    info[0] = -1;
-    return;
-  }
-  int* const parent = ikeep + n;
-  int* const counts = ikeep + 2 * n;
-  std::vector<int> lp(n + 1);
-  work.flag.resize(n), work.pinv.resize(n);
-  ldl_symbolic(n, a.p.data(), a.i.data(), lp.data(), parent, counts, work.flag.data(), ikeep, work.pinv.data());
-  const int nnz_l = lp[n];
-  *ops = statistics[AMD_NMULTSUBS_LDL];
-  info[4] = realsNeeded(n, nnz_l);
-  info[5] = integersNeeded(n, nnz_l);
+  info[0] = analyse(n, nz, irn, icn, work);
+  if (info[0] != 0) return;
+  const Analysis& a = work.analysis;
+  std::copy(a.order.begin(), a.order.end(), ikeep);
+  *ops = a.ops;
+  info[4] = realsNeeded(n, a.nnzL());
+  info[5] = integersNeeded(n, a.nnzL());
 }
 
-void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io, int* la, int* iw, int* liw, int* ikeep,
+void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io, int* la, int* iw, int* liw, int*,
             int*, int* maxfrt, int*, int*, double*, int* info) {
   const int n = *n_in, nz = *nz_in;
   std::fill(info, info + 20, 0);
   Scratch& work = scratch();
-  Columns& a = work.matrix;
-  if (!assemble(n, nz, irn, icn, a_io, a, work.next)) {
-    info[0] = 1;
-    return;
-  }
-  const int* const counts = ikeep + 2 * n;
-  const int nnz_l = std::accumulate(counts, counts + n, 0);
+  // Ipopt factorises the pattern it analysed: the thread's last analysis, unless another solve
+  // on this thread analysed a different one since.
+  info[0] = analyse(n, nz, irn, icn, work);
+  if (info[0] != 0) return;
+  Analysis& a = work.analysis;  // LDL's arguments are not const
+  const int nnz_l = a.nnzL();
   if (*liw < integersNeeded(n, nnz_l)) {
     info[0] = -3, info[1] = integersNeeded(n, nnz_l);
     return;
@@ -129,19 +153,20 @@ void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io,
     info[0] = -4, info[1] = realsNeeded(n, nnz_l);
     return;
   }
+  work.x.resize(nz);
+  for (int e = 0; e < nz; ++e) work.x[a.slot[e]] = a_io[e];  // before the factors overwrite A
   iw[0] = n, iw[1] = nnz_l;
   int* const lp = iw + kHeader;
   int* const li = lp + n + 1;
   int* const perm = li + nnz_l;
-  work.pinv.resize(n);
-  lp[0] = 0;
-  for (int k = 0; k < n; ++k) lp[k + 1] = lp[k] + counts[k], work.pinv[ikeep[k]] = k;
-  std::copy(ikeep, ikeep + n, perm);
+  std::copy(a.lp.begin(), a.lp.end(), lp);
+  std::copy(a.order.begin(), a.order.end(), perm);
   double* const lx = a_io;
   double* const d = a_io + nnz_l;
   work.y.resize(n), work.pattern.resize(n), work.flag.resize(n), work.fill.resize(n);
-  const int rank = ldl_numeric(n, a.p.data(), a.i.data(), a.x.data(), lp, ikeep + n, work.fill.data(), li, lx, d,
-                               work.y.data(), work.pattern.data(), work.flag.data(), perm, work.pinv.data());
+  const int rank = ldl_numeric(n, a.permuted_p.data(), a.permuted_i.data(), work.x.data(), lp, a.parent.data(),
+                               work.fill.data(), li, lx, d, work.y.data(), work.pattern.data(), work.flag.data(),
+                               nullptr, nullptr);
   *maxfrt = n;  // the solve's work array W: one vector
   // A zero pivot, or one that overflowed, is a singular matrix to Ipopt, which then perturbs it.
   if (rank < n || !std::all_of(d, d + n, [](double v) { return std::isfinite(v); })) {

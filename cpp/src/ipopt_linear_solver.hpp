@@ -14,8 +14,8 @@ inline const std::string kLdlLinearSolver = "ma27";
 /// Why: Debian's Ipopt solves with sequential MUMPS, whose fixed costs dominate the SQP's small QPs
 /// and whose global state forbids concurrent solves. An LDL^T without pivoting is exact for the
 /// quasi-definite systems of a convex QP (Ipopt's inertia correction makes any other one so), its
-/// inertia is the signs of D, and it keeps its factors in Ipopt's arrays and its work arrays per
-/// thread, so solves run in parallel.
+/// inertia is the signs of D, and it keeps its factors in Ipopt's arrays and its work arrays (and
+/// its last analysis, reused while the pattern repeats) per thread, so solves run in parallel.
 void useLdlLinearSolver();
 
 }  // namespace vgc::detail

@@ -1,6 +1,7 @@
 """Benchmark sweeps: trials over scene sets x methods x seeds, one JSON line per finished trial
 (resumable), run on local processes or on a Dask distributed cluster. docs/experiments.md."""
 
+import functools
 import json
 import math
 import multiprocessing
@@ -114,13 +115,21 @@ def trial_options(overrides: tuple, time_limit: float):
     return planner_options(**fields)
 
 
+@functools.lru_cache(maxsize=4)
+def _scene(scene: str, request: str | None):
+    """The scene of a trial. A worker runs a scene's trials one after another (make_trials orders
+    them so) and plan() leaves its scene unchanged, so each worker reads a scene once."""
+    from .scene_io import load_scene
+
+    return load_scene(scene, request)
+
+
 def run_trial(trial: Trial) -> dict:
     """Plans one trial; the record is the result contract plus the trial's identity and where it ran."""
     from . import __version__
     from .planner import plan
-    from .scene_io import load_scene
 
-    scene = load_scene(trial.scene, trial.request)
+    scene = _scene(trial.scene, trial.request)
     result = plan(scene, trial.target, trial.method, trial.seed, trial_options(trial.options, trial.time_limit))
     return {
         **result.to_json(),

@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -50,7 +51,8 @@ def _solve(args) -> int:
 
 def _plan(args) -> int:
     scene = load_scene(args.scene, args.request)
-    options = PlannerOptions(time_limit=args.time_limit, batch=args.batch, workers=args.workers).validate()
+    workers = args.workers or min(os.cpu_count() or 1, 64)
+    options = PlannerOptions(time_limit=args.time_limit, batch=args.batch, workers=workers).validate()
     recording = None
     if args.record:
         from .recording import Recording  # rerun loads only when a recording is asked for
@@ -167,7 +169,13 @@ def parser() -> argparse.ArgumentParser:
     plan_command.add_argument("--seed", type=int, default=0)
     plan_command.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds")
     plan_command.add_argument("--batch", type=int, default=1, help="grasps tried side by side per outer iteration")
-    plan_command.add_argument("--workers", type=int, default=1, help="threads running a batch's TrajOpt runs")
+    plan_command.add_argument(
+        "--workers",
+        type=int,
+        default=0,
+        help="threads for TrajOpt runs side by side: a batch's, and refinements in the background "
+        "(0: one per core; the answer is the same for any number)",
+    )
     plan_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     plan_command.add_argument("--record", help="write a rerun recording (.rrd) of the whole plan here")
     plan_command.set_defaults(run=_plan)

@@ -6,7 +6,7 @@ record per TrajOpt run. `plan` is the entry point; docs/grasps.md explains the a
 """
 
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -220,6 +220,21 @@ class _Query:
             return [self.solver.run(run, deadline) for run in runs]
         return list(self.pool.map(lambda run: self.solver.run(run, deadline), runs))
 
+    def submit(self, run: _Run) -> Future:
+        """A TrajOpt run in the background on a worker thread (or now, without workers), within the
+        query's time budget."""
+        deadline = time.time() + self.remaining()
+        if self.pool is not None:
+            return self.pool.submit(self.solver.run, run, deadline)
+        done = Future()
+        done.set_result(self.solver.run(run, deadline))
+        return done
+
+    def reserve(self) -> int:
+        """A place in the iteration log for a result that comes later (log(..., at=place))."""
+        self.runs.append(None)
+        return len(self.runs) - 1
+
     def facing(self, start_group: np.ndarray, grasp: Grasp) -> Grasp:
         """Of the grasp and its symmetric twin (the pads swapped), the one nearer the gripper's
         orientation at `start_group`: the wrist then turns least."""
@@ -230,23 +245,25 @@ class _Query:
         turn = [np.trace(current.T @ g.pose[:3, :3]) for g in (grasp, twin)]
         return grasp if turn[0] >= turn[1] else twin
 
-    def log(self, iteration: int, kind: str, grasp: Grasp, result, **state) -> None:
-        self.runs.append(
-            {
-                "iteration": iteration,
-                "kind": kind,
-                "grasp": grasp.parameters,
-                "success": bool(result.success),
-                "cost": float(result.cost),
-                "status": result.status,
-                "waypoints": int(len(result.trajectory)),
-                "sqp_iterations": result.iterations,
-                "solve_time_s": result.solve_time,
-                "constraint_violation": result.constraint_violation,
-                "initial": result.initial,
-                **state,
-            }
-        )
+    def log(self, iteration: int, kind: str, grasp: Grasp, result, at: int | None = None, **state) -> None:
+        entry = {
+            "iteration": iteration,
+            "kind": kind,
+            "grasp": grasp.parameters,
+            "success": bool(result.success),
+            "cost": float(result.cost),
+            "status": result.status,
+            "waypoints": int(len(result.trajectory)),
+            "sqp_iterations": result.iterations,
+            "solve_time_s": result.solve_time,
+            "constraint_violation": result.constraint_violation,
+            "initial": result.initial,
+            **state,
+        }
+        if at is None:
+            self.runs.append(entry)
+        else:
+            self.runs[at] = entry
         if self.recording is not None and kind != "rejected":  # a rejected grasp has no trajectory
             afresh = kind == "refinement" and result.initial != "given"  # see refine_from_start
             self.recording.log_attempt(
@@ -454,7 +471,7 @@ def _ours(query: _Query):
     committed = query.scene.start[query.joints][None, :].copy()  # row 0 is the start
     horizon, successes, threshold = options.waypoints, 0, 1
     limit = int(np.floor(options.max_committed * options.waypoints))
-    pending, candidates = [], []
+    pending, refinements = [], []
     for first in range(0, options.max_iterations, options.batch):
         if query.remaining() <= 0:
             break
@@ -471,7 +488,9 @@ def _ours(query: _Query):
                 if mu <= options.mu_max * (1 + 1e-9):
                     refine.append((iteration, grasp, result))
         # Refinement: the committed waypoints joined to each solution, optimised over the whole horizon
-        # (and with refine_from_start, the same grasp afresh from the start).
+        # (and with refine_from_start, the same grasp afresh from the start). Nothing later depends on
+        # a refinement but the final choice, so with workers the refinements run in the background
+        # while the outer iterations go on.
         full = (options.mu_max, options.waypoints)
         runs = [
             (entry, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
@@ -479,13 +498,8 @@ def _ours(query: _Query):
         ]
         if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
             runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _run_seed(query))) for entry in refine]
-        results = query.trajopt([run for _, run in runs]) if runs else []
-        for ((iteration, grasp, _), _), refined in zip(runs, results, strict=True):
-            query.log(iteration, "refinement", grasp, refined, **state)
-            if refined.success:
-                candidates.append((refined, grasp))
-                if query.recording is not None:
-                    query.recording.log_candidate(iteration, refined.trajectory, refined.cost)
+        for (iteration, grasp, _), run in runs:
+            refinements.append((iteration, grasp, state, query.reserve(), query.submit(run)))
         if successes >= threshold:
             best = min(pending, key=lambda entry: entry[0].cost)[0].trajectory
             count = min(int(np.ceil(options.commit_fraction * horizon)), limit - (len(committed) - 1), horizon - 3)
@@ -497,6 +511,14 @@ def _ours(query: _Query):
             successes, pending = 0, []
         if query.recording is not None:
             query.recording.log_state(iterations[-1], mu, horizon, successes, threshold, committed)
+    candidates = []
+    for iteration, grasp, state, place, future in refinements:  # in the order they were submitted
+        refined = future.result()
+        query.log(iteration, "refinement", grasp, refined, at=place, **state)
+        if refined.success:
+            candidates.append((refined, grasp))
+            if query.recording is not None:
+                query.recording.log_candidate(iteration, refined.trajectory, refined.cost)
     best = min(candidates, key=lambda entry: entry[0].cost) if candidates else None
     return _best_or_failure(query, best)
 

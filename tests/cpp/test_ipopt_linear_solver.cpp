@@ -132,6 +132,27 @@ TEST(IpoptLinearSolver, SolvesQuasiDefiniteSystemsAndCountsTheirNegativeEigenval
   }
 }
 
+TEST(IpoptLinearSolver, InterleavedPatternsOnOneThreadEachGetTheirOwnFactors) {
+  // A thread keeps its last analysis: factorising a pattern analysed before another must not use
+  // the other's.
+  std::mt19937_64 generator(11);
+  const Eigen::MatrixXd first = kktMatrix(40, 25, 1e-3, generator);
+  const Eigen::MatrixXd second = kktMatrix(50, 30, 1e-3, generator);
+  Triplets first_triplets = toTriplets(first, generator), second_triplets = toTriplets(second, generator);
+  Factorisation a, b;
+  a.analyse(first_triplets);
+  b.analyse(second_triplets);
+  for (int round = 0; round < 2; ++round) {
+    a.factorise(first_triplets);
+    b.factorise(second_triplets);
+    ASSERT_EQ(a.info[0], 0);
+    ASSERT_EQ(b.info[0], 0);
+    const Eigen::VectorXd rhs_a = Eigen::VectorXd::Random(65), rhs_b = Eigen::VectorXd::Random(80);
+    EXPECT_LT((first * a.solve(65, rhs_a) - rhs_a).norm(), 1e-10 * rhs_a.norm());
+    EXPECT_LT((second * b.solve(80, rhs_b) - rhs_b).norm(), 1e-10 * rhs_b.norm());
+  }
+}
+
 TEST(IpoptLinearSolver, AZeroPivotIsReportedAsSingular) {
   std::mt19937_64 generator(8);
   Eigen::MatrixXd singular(3, 3);

@@ -251,19 +251,26 @@ def test_a_plan_is_recorded_step_by_step(tmp_path):
     assert "/motion/robot" in " ".join(columns) and "/result/path" in columns
 
 
-def test_parallel_batches_give_the_serial_answer():
-    # A batch's grasps are sampled in order and its results processed in order, so the worker
-    # threads change only the wall time, never the answer.
+@pytest.mark.parametrize("batch", [1, 2])
+def test_worker_threads_give_the_serial_answer(batch):
+    # A batch's grasps are sampled in order and its results processed in order, and refinements
+    # (run in the background with workers) are taken in the order they were started, so the worker
+    # threads change only the wall time, never the answer or the iteration log.
     scene = vgc.load_scene("cylinder_2")
-    serial = plan(scene, method="ours", seed=4, options=planner_options(batch=2, max_iterations=6))
-    parallel = plan(scene, method="ours", seed=4, options=planner_options(batch=2, max_iterations=6, workers=2))
+    options = {"batch": batch, "max_iterations": 6}
+    serial = plan(scene, method="ours", seed=4, options=planner_options(**options))
+    parallel = plan(scene, method="ours", seed=4, options=planner_options(**options, workers=2))
     assert serial.success == parallel.success
     assert np.array_equal(np.asarray(serial.trajectory), np.asarray(parallel.trajectory))
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
     assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
-    # Batches of two: both grasps of a batch start from the same horizon.
-    outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
-    assert [r["horizon"] for r in outer[0::2]] == [r["horizon"] for r in outer[1::2]]
+    assert sum(r["kind"] == "refinement" for r in strip) >= 2
+    if batch == 1:  # each iteration's runs, its refinements included, in their place
+        iterations = [r["iteration"] for r in strip]
+        assert iterations == sorted(iterations)
+    else:  # both grasps of a batch start from the same horizon
+        outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
+        assert [r["horizon"] for r in outer[0::2]] == [r["horizon"] for r in outer[1::2]]
 
 
 @pytest.mark.parametrize("case", ["out of reach", "enclosed"])
