@@ -117,7 +117,41 @@ Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vect
   return Eigen::AlignedBox3d(pose.translation() - extent, pose.translation() + extent);
 }
 
+/// The widest separating-axis gap between two oriented boxes (poses and half extents): the face
+/// normals of each and the 9 cross products of their edges. Along any unit axis, the distance
+/// between two sets is at least the gap between their projections.
+double orientedBoxGap(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a, const Eigen::Isometry3d& pose_b,
+                      const Eigen::Vector3d& half_b) {
+  const Eigen::Matrix3d rotation = pose_a.linear().transpose() * pose_b.linear();  // b's axes in a's frame
+  const Eigen::Matrix3d magnitude = rotation.cwiseAbs();
+  const Eigen::Vector3d offset = pose_a.linear().transpose() * (pose_b.translation() - pose_a.translation());
+  double gap = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    gap = std::max(gap, std::abs(offset[i]) - half_a[i] - magnitude.row(i).dot(half_b));
+    gap = std::max(gap, std::abs(rotation.col(i).dot(offset)) - magnitude.col(i).dot(half_a) - half_b[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(i).cross(rotation.col(j));
+      const double length = axis.norm();
+      if (length < 1e-6) continue;  // parallel edges: a face normal above separates as well
+      const double radius_a = axis.cwiseAbs().dot(half_a);
+      const double radius_b = (rotation.transpose() * axis).cwiseAbs().dot(half_b);
+      gap = std::max(gap, (std::abs(axis.dot(offset)) - radius_a - radius_b) / length);
+    }
+  }
+  return gap;
+}
+
 }  // namespace
+
+double separationLowerBound(const Primitive& a, const Primitive& b) {
+  a.shape.validate("separationLowerBound", "a");
+  b.shape.validate("separationLowerBound", "b");
+  validatePose(a.pose, "separationLowerBound", "a");
+  validatePose(b.pose, "separationLowerBound", "b");
+  return orientedBoxGap(a.pose, halfExtent(a.shape), b.pose, halfExtent(b.shape));
+}
 
 double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Vector3d* point_a,
                                Eigen::Vector3d* point_b) {
@@ -145,6 +179,7 @@ struct CollisionModel::Impl {
     Geometry geometry;
     fcl::Transform3d pose;
     Eigen::AlignedBox3d box;
+    Eigen::Vector3d half_extent;  // of the shape's own bounding box
   };
   std::vector<RobotPrimitive> primitives;
   std::vector<Obstacle> obstacles;
@@ -189,8 +224,8 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
       throw InvalidInput("CollisionModel", field, "duplicate id");
     object.shape.validate("CollisionModel", field);
     validatePose(object.pose, "CollisionModel", field + " pose");
-    impl_->obstacles.push_back(
-        {makeGeometry(object.shape), toFcl(object.pose), boundingBox(object.pose, halfExtent(object.shape))});
+    impl_->obstacles.push_back({makeGeometry(object.shape), toFcl(object.pose),
+                                boundingBox(object.pose, halfExtent(object.shape)), halfExtent(object.shape)});
   }
   const auto& links = robot_->links();
   for (std::size_t link = 0; link < links.size(); ++link) {
@@ -264,12 +299,19 @@ bool CollisionModel::inCollision(const Eigen::VectorXd& q) const {
   const auto placed = impl_->place(linkPoses(*robot_, q));
   for (std::size_t i = 0; i < impl_->primitives.size(); ++i) {
     for (const auto& obstacle : impl_->obstacles) {
-      if (!placed.boxes[i].intersects(obstacle.box)) continue;
+      if (!placed.boxes[i].intersects(obstacle.box) || orientedBoxGap(placed.poses[i], impl_->primitives[i].half_extent,
+                                                                      obstacle.pose, obstacle.half_extent) > 0.0) {
+        continue;
+      }
       if (collide(*impl_->primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) return true;
     }
   }
   for (const auto& [a, b] : impl_->self_pairs) {
-    if (!placed.boxes[a].intersects(placed.boxes[b])) continue;
+    if (!placed.boxes[a].intersects(placed.boxes[b]) ||
+        orientedBoxGap(placed.poses[a], impl_->primitives[a].half_extent, placed.poses[b],
+                       impl_->primitives[b].half_extent) > 0.0) {
+      continue;
+    }
     if (collide(*impl_->primitives[a].geometry, placed.poses[a], *impl_->primitives[b].geometry, placed.poses[b])) {
       return true;
     }
@@ -308,7 +350,10 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
     const auto& primitive = impl_->primitives[i];
     for (std::size_t k = 0; k < impl_->obstacles.size(); ++k) {
       const auto& obstacle = impl_->obstacles[k];
-      if (boxGap(placed.boxes[i], obstacle.box) > cutoff) continue;
+      if (boxGap(placed.boxes[i], obstacle.box) > cutoff ||
+          orientedBoxGap(placed.poses[i], primitive.half_extent, obstacle.pose, obstacle.half_extent) > cutoff) {
+        continue;
+      }
       SignedDistance entry;
       entry.link = primitive.link;
       entry.primitive = primitive.index;
@@ -322,7 +367,11 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
   const int first_self_pair = static_cast<int>(impl_->primitives.size() * impl_->obstacles.size());
   for (std::size_t s = 0; s < impl_->self_pairs.size(); ++s) {
     const auto [a, b] = impl_->self_pairs[s];
-    if (boxGap(placed.boxes[a], placed.boxes[b]) > cutoff) continue;
+    if (boxGap(placed.boxes[a], placed.boxes[b]) > cutoff ||
+        orientedBoxGap(placed.poses[a], impl_->primitives[a].half_extent, placed.poses[b],
+                       impl_->primitives[b].half_extent) > cutoff) {
+      continue;
+    }
     SignedDistance entry;
     entry.pair = first_self_pair + static_cast<int>(s);
     entry.link = impl_->primitives[a].link;

@@ -35,9 +35,9 @@ int realsNeeded(int n, int nnz_l) { return nnz_l + n; }
 /// QP, mostly share their pattern, and then neither the ordering nor the permutation is redone.
 struct Analysis {
   int n = -1;
-  std::vector<int> rows, columns;       // the pattern as given (1-based)
-  std::vector<int> order;               // P: the AMD order
-  std::vector<int> parent, lp;          // elimination tree, L's column starts
+  std::vector<int> rows, columns;  // the pattern as given (1-based)
+  std::vector<int> order;          // P: the AMD order
+  std::vector<int> parent, lp;     // elimination tree, L's column starts
   std::vector<int> permuted_p, permuted_i, slot;
   double ops = 0.0;
   int nnzL() const { return lp[n]; }
@@ -134,8 +134,8 @@ void ma27ad(int* n_in, int* nz_in, const int* irn, const int* icn, int*, int*, i
   info[5] = integersNeeded(n, a.nnzL());
 }
 
-void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io, int* la, int* iw, int* liw, int*,
-            int*, int* maxfrt, int*, int*, double*, int* info) {
+void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io, int* la, int* iw, int* liw, int*, int*,
+            int* maxfrt, int*, int*, double*, int* info) {
   const int n = *n_in, nz = *nz_in;
   std::fill(info, info + 20, 0);
   Scratch& work = scratch();
@@ -164,9 +164,9 @@ void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io,
   double* const lx = a_io;
   double* const d = a_io + nnz_l;
   work.y.resize(n), work.pattern.resize(n), work.flag.resize(n), work.fill.resize(n);
-  const int rank = ldl_numeric(n, a.permuted_p.data(), a.permuted_i.data(), work.x.data(), lp, a.parent.data(),
-                               work.fill.data(), li, lx, d, work.y.data(), work.pattern.data(), work.flag.data(),
-                               nullptr, nullptr);
+  const int rank =
+      ldl_numeric(n, a.permuted_p.data(), a.permuted_i.data(), work.x.data(), lp, a.parent.data(), work.fill.data(), li,
+                  lx, d, work.y.data(), work.pattern.data(), work.flag.data(), nullptr, nullptr);
   *maxfrt = n;  // the solve's work array W: one vector
   // A zero pivot, or one that overflowed, is a singular matrix to Ipopt, which then perturbs it.
   if (rank < n || !std::all_of(d, d + n, [](double v) { return std::isfinite(v); })) {

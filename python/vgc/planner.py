@@ -44,7 +44,7 @@ class PlannerOptions:
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
     batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
-    workers: int = 1  # Threads evaluating a batch's TrajOpt runs in parallel; results do not depend on it.
+    workers: int = 1  # Threads for TrajOpt runs side by side (a batch's; refinements in the background); same answer.
     grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).

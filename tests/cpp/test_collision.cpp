@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "support.hpp"
 #include "vgc/collision.hpp"
@@ -62,6 +63,47 @@ TEST(PrimitiveSignedDistance, FortyFiveDegreeBoxAgainstEveryShape) {
     } else {
       EXPECT_LT(primitiveSignedDistance(at(Shape::box(0.1, 0.1, 0.2), x), turned), 0.0) << "box x " << x;
     }
+  }
+}
+
+TEST(SeparationLowerBound, NeverExceedsTheDistance) {
+  std::mt19937_64 generator(5);
+  std::uniform_real_distribution<double> size(0.02, 0.3), position(-0.4, 0.4), unit(-1.0, 1.0);
+  auto randomPrimitive = [&](int kind) {
+    const Shape shape = kind == 0   ? Shape::box(size(generator), size(generator), size(generator))
+                        : kind == 1 ? Shape::sphere(size(generator))
+                        : kind == 2 ? Shape::cylinder(size(generator), size(generator))
+                                    : Shape::capsule(size(generator), size(generator));
+    Primitive primitive{shape, Eigen::Isometry3d::Identity()};
+    const Eigen::Quaterniond turn(Eigen::Vector4d(unit(generator), unit(generator), unit(generator), unit(generator)));
+    primitive.pose.linear() = turn.normalized().toRotationMatrix();
+    primitive.pose.translation() = Eigen::Vector3d(position(generator), position(generator), position(generator));
+    return primitive;
+  };
+  int separated = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const Primitive a = randomPrimitive(trial % 4), b = randomPrimitive((trial / 4) % 4);
+    const double bound = separationLowerBound(a, b);
+    const double distance = primitiveSignedDistance(a, b);
+    EXPECT_GE(bound, 0.0);
+    EXPECT_LE(bound, std::max(distance, 0.0) + 1e-9) << "trial " << trial;
+    separated += bound > 0.0;
+  }
+  EXPECT_GT(separated, 1000);  // the bound proves separation for many of the pairs
+}
+
+TEST(SeparationLowerBound, IsExactAcrossFacesAndAcrossCrossingEdges) {
+  for (const double gap : {0.0, 0.01, 0.2}) {
+    // Face to face along x.
+    EXPECT_NEAR(separationLowerBound(at(Shape::box(0.2, 0.4, 0.4), 0.0), at(Shape::box(0.2, 0.2, 0.2), 0.2 + gap)), gap,
+                1e-12);
+    // A vertical edge (a cube turned about z) against a horizontal one (a cube turned about y),
+    // crossing at right angles: only the axis across both edges (x) separates by the gap.
+    const double edge = 0.1 * std::sqrt(2.0);
+    Primitive a = at(Shape::box(0.2, 0.2, 0.2), 0.0, 0.0, 0.0, M_PI / 4);
+    Primitive b = at(Shape::box(0.2, 0.2, 0.2), 2.0 * edge + gap);
+    b.pose.linear() = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    EXPECT_NEAR(separationLowerBound(a, b), gap, 1e-12) << "gap " << gap;
   }
 }
 

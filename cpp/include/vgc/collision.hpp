@@ -88,4 +88,9 @@ class CollisionModel {
 double primitiveSignedDistance(const Primitive& a, const Primitive& b, Eigen::Vector3d* point_a = nullptr,
                                Eigen::Vector3d* point_b = nullptr);
 
+/// @brief A lower bound on the distance between two posed primitives (m; 0 where it proves nothing):
+/// the widest gap between the oriented boxes enclosing them, along the 15 axes that separate any two
+/// disjoint boxes. Cheap (no FCL call), so distance queries skip the pairs it places beyond their cutoff.
+double separationLowerBound(const Primitive& a, const Primitive& b);
+
 }  // namespace vgc
