@@ -7,6 +7,8 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -46,13 +48,133 @@ bool collide(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const
   return result.isCollision();
 }
 
-/// Signed distance with witness points, avoiding FCL 0.7's signed-distance paths: GST_INDEP
-/// aborts on some penetrating box-capsule pairs, and libccd's EPA (behind
-/// `enable_signed_distance`) trips an assertion on coplanar box faces, e.g. a box at exactly
+/// The widest separating-axis gap between two oriented boxes (poses and half extents): the face
+/// normals of each and the 9 cross products of their edges. Along any unit axis, the distance
+/// between two sets is at least the gap between their projections.
+double orientedBoxGap(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a, const Eigen::Isometry3d& pose_b,
+                      const Eigen::Vector3d& half_b) {
+  const Eigen::Matrix3d rotation = pose_a.linear().transpose() * pose_b.linear();  // b's axes in a's frame
+  const Eigen::Matrix3d magnitude = rotation.cwiseAbs();
+  const Eigen::Vector3d offset = pose_a.linear().transpose() * (pose_b.translation() - pose_a.translation());
+  double gap = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    gap = std::max(gap, std::abs(offset[i]) - half_a[i] - magnitude.row(i).dot(half_b));
+    gap = std::max(gap, std::abs(rotation.col(i).dot(offset)) - magnitude.col(i).dot(half_a) - half_b[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(i).cross(rotation.col(j));
+      const double length = axis.norm();
+      if (length < 1e-6) continue;  // parallel edges: a face normal above separates as well
+      const double radius_a = axis.cwiseAbs().dot(half_a);
+      const double radius_b = (rotation.transpose() * axis).cwiseAbs().dot(half_b);
+      gap = std::max(gap, (std::abs(axis.dot(offset)) - radius_a - radius_b) / length);
+    }
+  }
+  return gap;
+}
+
+/// The closest points of segments [p0, p1] and [q0, q1] (Ericson, Real-Time Collision Detection
+/// 5.1.9, which also covers parallel segments).
+void closestSegmentPoints(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& q0,
+                          const Eigen::Vector3d& q1, Eigen::Vector3d& on_p, Eigen::Vector3d& on_q) {
+  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  const double c = d1.dot(r), b = d1.dot(d2), denominator = a * e - b * b;
+  double s = denominator > 1e-14 * a * e ? std::clamp((b * f - c * e) / denominator, 0.0, 1.0) : 0.0;
+  double t = (b * s + f) / e;
+  if (t < 0.0) {
+    t = 0.0, s = std::clamp(-c / a, 0.0, 1.0);
+  } else if (t > 1.0) {
+    t = 1.0, s = std::clamp((b - c) / a, 0.0, 1.0);
+  }
+  on_p = p0 + s * d1;
+  on_q = q0 + t * d2;
+}
+
+/// The 12 edges of a box as segments, in the frame its pose maps to.
+std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 12> boxEdges(const Eigen::Isometry3d& pose,
+                                                                     const Eigen::Vector3d& half) {
+  std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 12> edges;
+  int n = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int j = (axis + 1) % 3, k = (axis + 2) % 3;
+    for (const double sj : {-1.0, 1.0}) {
+      for (const double sk : {-1.0, 1.0}) {
+        Eigen::Vector3d corner = Eigen::Vector3d::Zero();
+        corner[j] = sj * half[j], corner[k] = sk * half[k];
+        corner[axis] = -half[axis];
+        const Eigen::Vector3d from = pose * corner;
+        corner[axis] = half[axis];
+        edges[n++] = {from, pose * corner};
+      }
+    }
+  }
+  return edges;
+}
+
+/// The exact distance between two disjoint boxes, with its witness points. The closest points of
+/// two convex polytopes lie on a vertex of one (against the other solid box) or on an edge of each,
+/// so the minimum over those is exact. FCL 0.7's GJK is not: on exactly aligned boxes (edges
+/// crossing, faces parallel) it returns up to twice the distance (docs/collision.md).
+double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a,
+                           const Eigen::Isometry3d& pose_b, const Eigen::Vector3d& half_b, Eigen::Vector3d& point_a,
+                           Eigen::Vector3d& point_b) {
+  double best = INFINITY;
+  auto consider = [&](const Eigen::Vector3d& on_a, const Eigen::Vector3d& on_b) {
+    const double distance = (on_a - on_b).norm();
+    if (distance < best) best = distance, point_a = on_a, point_b = on_b;
+  };
+  // A vertex of one box against the other solid box: clamp it in that box's frame.
+  auto vertices = [&](const Eigen::Isometry3d& pose, const Eigen::Vector3d& half, const Eigen::Isometry3d& other,
+                      const Eigen::Vector3d& other_half, bool first) {
+    const Eigen::Isometry3d into_other = other.inverse() * pose;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d local((corner & 1) ? half.x() : -half.x(), (corner & 2) ? half.y() : -half.y(),
+                                  (corner & 4) ? half.z() : -half.z());
+      const Eigen::Vector3d in_other = into_other * local;
+      const Eigen::Vector3d clamped = in_other.cwiseMax(-other_half).cwiseMin(other_half);
+      if (first) {
+        consider(pose * local, other * clamped);
+      } else {
+        consider(other * clamped, pose * local);
+      }
+    }
+  };
+  vertices(pose_a, half_a, pose_b, half_b, true);
+  vertices(pose_b, half_b, pose_a, half_a, false);
+  const auto edges_a = boxEdges(pose_a, half_a), edges_b = boxEdges(pose_b, half_b);
+  Eigen::Vector3d on_a, on_b;
+  for (int i = 0; i < 12; ++i) {
+    const auto& [a0, a1] = edges_a[i];
+    const Eigen::Vector3d middle_a = 0.5 * (a0 + a1);
+    for (int j = 0; j < 12; ++j) {
+      const auto& [b0, b1] = edges_b[j];
+      // Edges whose enclosing spheres lie farther apart than the best so far cannot do better
+      // (boxEdges lists the edges along x, then y, then z, four each).
+      if ((middle_a - 0.5 * (b0 + b1)).norm() - half_a[i / 4] - half_b[j / 4] >= best) continue;
+      closestSegmentPoints(a0, a1, b0, b1, on_a, on_b);
+      consider(on_a, on_b);
+    }
+  }
+  return best;
+}
+
+/// Signed distance with witness points. Disjoint boxes are measured exactly here. Otherwise it
+/// avoids FCL 0.7's signed-distance paths: GST_INDEP aborts on some penetrating box-capsule pairs,
+/// and libccd's EPA (behind `enable_signed_distance`) trips an assertion on coplanar box faces, e.g. a box at exactly
 /// 45 degrees. Separation comes from plain GJK distance (or FCL's analytic pair formulas);
 /// penetration from FCL's contact query (analytic for box-box and spheres, MPR otherwise).
 double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const fcl::CollisionGeometryd& b,
                       const fcl::Transform3d& tb, Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
+  if (a.getNodeType() == fcl::GEOM_BOX && b.getNodeType() == fcl::GEOM_BOX) {
+    const Eigen::Vector3d half_a = 0.5 * static_cast<const fcl::Boxd&>(a).side;
+    const Eigen::Vector3d half_b = 0.5 * static_cast<const fcl::Boxd&>(b).side;
+    // A separating axis proves the boxes disjoint; touching or overlapping ones go to FCL below.
+    if (orientedBoxGap(ta, half_a, tb, half_b) > 0.0) {
+      return disjointBoxDistance(ta, half_a, tb, half_b, point_a, point_b);
+    }
+  }
   fcl::DistanceRequestd request(true, false);
   request.distance_tolerance = kGjkTolerance;
   fcl::DistanceResultd result;
@@ -115,32 +237,6 @@ Eigen::Vector3d halfExtent(const Shape& shape) {
 Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& half_extent) {
   const Eigen::Vector3d extent = pose.linear().cwiseAbs() * half_extent;
   return Eigen::AlignedBox3d(pose.translation() - extent, pose.translation() + extent);
-}
-
-/// The widest separating-axis gap between two oriented boxes (poses and half extents): the face
-/// normals of each and the 9 cross products of their edges. Along any unit axis, the distance
-/// between two sets is at least the gap between their projections.
-double orientedBoxGap(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a, const Eigen::Isometry3d& pose_b,
-                      const Eigen::Vector3d& half_b) {
-  const Eigen::Matrix3d rotation = pose_a.linear().transpose() * pose_b.linear();  // b's axes in a's frame
-  const Eigen::Matrix3d magnitude = rotation.cwiseAbs();
-  const Eigen::Vector3d offset = pose_a.linear().transpose() * (pose_b.translation() - pose_a.translation());
-  double gap = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    gap = std::max(gap, std::abs(offset[i]) - half_a[i] - magnitude.row(i).dot(half_b));
-    gap = std::max(gap, std::abs(rotation.col(i).dot(offset)) - magnitude.col(i).dot(half_a) - half_b[i]);
-  }
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(i).cross(rotation.col(j));
-      const double length = axis.norm();
-      if (length < 1e-6) continue;  // parallel edges: a face normal above separates as well
-      const double radius_a = axis.cwiseAbs().dot(half_a);
-      const double radius_b = (rotation.transpose() * axis).cwiseAbs().dot(half_b);
-      gap = std::max(gap, (std::abs(axis.dot(offset)) - radius_a - radius_b) / length);
-    }
-  }
-  return gap;
 }
 
 }  // namespace

@@ -66,6 +66,27 @@ TEST(PrimitiveSignedDistance, FortyFiveDegreeBoxAgainstEveryShape) {
   }
 }
 
+TEST(PrimitiveSignedDistance, AlignedBoxesAreMeasuredExactly) {
+  // Exactly aligned features, where FCL 0.7's GJK returned up to twice the distance: a vertical
+  // edge (a cube turned about z) crossing a horizontal one (a cube turned about y) at right angles,
+  // and two axis-aligned boxes whose nearest features are parallel edges.
+  const double edge = 0.1 * std::sqrt(2.0);
+  for (const double gap : {0.01, 0.1, 0.2, 0.35}) {
+    const Primitive a = at(Shape::box(0.2, 0.2, 0.2), 0.0, 0.0, 0.0, M_PI / 4);
+    Primitive b = at(Shape::box(0.2, 0.2, 0.2), 2.0 * edge + gap);
+    b.pose.linear() = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    Eigen::Vector3d pa, pb;
+    EXPECT_NEAR(primitiveSignedDistance(a, b, &pa, &pb), gap, 1e-12) << "gap " << gap;
+    EXPECT_NEAR((pa - Eigen::Vector3d(edge, 0, 0)).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((pb - Eigen::Vector3d(edge + gap, 0, 0)).norm(), 0.0, 1e-12);
+    const double dx = gap, dy = 0.5 * gap;
+    EXPECT_NEAR(primitiveSignedDistance(at(Shape::box(0.2, 0.2, 0.2), 0.0),
+                                        at(Shape::box(0.1, 0.1, 0.3), 0.15 + dx, 0.15 + dy, 0.02)),
+                std::hypot(dx, dy), 1e-12)
+        << "gap " << gap;
+  }
+}
+
 TEST(SeparationLowerBound, NeverExceedsTheDistance) {
   std::mt19937_64 generator(5);
   std::uniform_real_distribution<double> size(0.02, 0.3), position(-0.4, 0.4), unit(-1.0, 1.0);
