@@ -115,11 +115,12 @@ std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 12> boxEdges(const Eigen
 
 /// The exact distance between two disjoint boxes, with its witness points. The closest points of
 /// two convex polytopes lie on a vertex of one (against the other solid box) or on an edge of each,
-/// so the minimum over those is exact. FCL 0.7's GJK is not: on exactly aligned boxes (edges
+/// so the minimum over those is exact. `lower_bound` (orientedBoxGap) ends the search once reached:
+/// nothing can come nearer. FCL 0.7's GJK is not: on exactly aligned boxes (edges
 /// crossing, faces parallel) it returns up to twice the distance (docs/collision.md).
 double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a,
-                           const Eigen::Isometry3d& pose_b, const Eigen::Vector3d& half_b, Eigen::Vector3d& point_a,
-                           Eigen::Vector3d& point_b) {
+                           const Eigen::Isometry3d& pose_b, const Eigen::Vector3d& half_b, double lower_bound,
+                           Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
   double best = INFINITY;
   auto consider = [&](const Eigen::Vector3d& on_a, const Eigen::Vector3d& on_b) {
     const double distance = (on_a - on_b).norm();
@@ -143,6 +144,9 @@ double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3
   };
   vertices(pose_a, half_a, pose_b, half_b, true);
   vertices(pose_b, half_b, pose_a, half_a, false);
+  // Within rounding of the bound, the nearest vertex is the answer (a face faces it).
+  const double reached = lower_bound + 1e-12;
+  if (best <= reached) return best;
   const auto edges_a = boxEdges(pose_a, half_a), edges_b = boxEdges(pose_b, half_b);
   Eigen::Vector3d on_a, on_b;
   for (int i = 0; i < 12; ++i) {
@@ -155,6 +159,7 @@ double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3
       if ((middle_a - 0.5 * (b0 + b1)).norm() - half_a[i / 4] - half_b[j / 4] >= best) continue;
       closestSegmentPoints(a0, a1, b0, b1, on_a, on_b);
       consider(on_a, on_b);
+      if (best <= reached) return best;
     }
   }
   return best;
@@ -171,9 +176,8 @@ double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& 
     const Eigen::Vector3d half_a = 0.5 * static_cast<const fcl::Boxd&>(a).side;
     const Eigen::Vector3d half_b = 0.5 * static_cast<const fcl::Boxd&>(b).side;
     // A separating axis proves the boxes disjoint; touching or overlapping ones go to FCL below.
-    if (orientedBoxGap(ta, half_a, tb, half_b) > 0.0) {
-      return disjointBoxDistance(ta, half_a, tb, half_b, point_a, point_b);
-    }
+    const double gap = orientedBoxGap(ta, half_a, tb, half_b);
+    if (gap > 0.0) return disjointBoxDistance(ta, half_a, tb, half_b, gap, point_a, point_b);
   }
   fcl::DistanceRequestd request(true, false);
   request.distance_tolerance = kGjkTolerance;
