@@ -48,6 +48,12 @@ bool collide(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const
   return result.isCollision();
 }
 
+/// A lower bound on the distance between two shapes: the gap between their axis-aligned boxes.
+double boxGap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  const Eigen::Vector3d gap = (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0);
+  return gap.norm();
+}
+
 /// The widest separating-axis gap between two oriented boxes (poses and half extents): the face
 /// normals of each and the 9 cross products of their edges. Along any unit axis, the distance
 /// between two sets is at least the gap between their projections.
@@ -115,9 +121,9 @@ std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 12> boxEdges(const Eigen
 
 /// The exact distance between two disjoint boxes, with its witness points. The closest points of
 /// two convex polytopes lie on a vertex of one (against the other solid box) or on an edge of each,
-/// so the minimum over those is exact. `lower_bound` (orientedBoxGap) ends the search once reached:
-/// nothing can come nearer. FCL 0.7's GJK is not: on exactly aligned boxes (edges
-/// crossing, faces parallel) it returns up to twice the distance (docs/collision.md).
+/// so the minimum over those is exact; FCL 0.7's GJK is not, and returns up to twice the distance
+/// of exactly aligned boxes (docs/collision.md). The search ends once it reaches `lower_bound`
+/// (orientedBoxGap): nothing can come nearer.
 double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a,
                            const Eigen::Isometry3d& pose_b, const Eigen::Vector3d& half_b, double lower_bound,
                            Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
@@ -167,8 +173,8 @@ double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3
 
 /// Signed distance with witness points. Disjoint boxes are measured exactly here. Otherwise it
 /// avoids FCL 0.7's signed-distance paths: GST_INDEP aborts on some penetrating box-capsule pairs,
-/// and libccd's EPA (behind `enable_signed_distance`) trips an assertion on coplanar box faces, e.g. a box at exactly
-/// 45 degrees. Separation comes from plain GJK distance (or FCL's analytic pair formulas);
+/// and libccd's EPA (behind `enable_signed_distance`) trips an assertion on coplanar box faces,
+/// e.g. a box at exactly 45 degrees. Separation comes from plain GJK distance (or FCL's analytic pair formulas);
 /// penetration from FCL's contact query (analytic for box-box and spheres, MPR otherwise).
 double signedDistance(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const fcl::CollisionGeometryd& b,
                       const fcl::Transform3d& tb, Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
@@ -304,13 +310,20 @@ struct CollisionModel::Impl {
     }
     return placed;
   }
-};
 
-/// A lower bound on the distance between two shapes: the gap between their bounding boxes.
-double boxGap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
-  const Eigen::Vector3d gap = (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0);
-  return gap.norm();
-}
+  /// Whether the broad phase proves primitive i more than `cutoff` from the obstacle: the gap of
+  /// their axis-aligned boxes, then of their oriented boxes (cutoff 0: disjoint).
+  bool apart(const Placed& placed, std::size_t i, const Obstacle& obstacle, double cutoff) const {
+    return boxGap(placed.boxes[i], obstacle.box) > cutoff ||
+           orientedBoxGap(placed.poses[i], primitives[i].half_extent, obstacle.pose, obstacle.half_extent) > cutoff;
+  }
+  /// The same for primitives a and b.
+  bool apart(const Placed& placed, std::size_t a, std::size_t b, double cutoff) const {
+    return boxGap(placed.boxes[a], placed.boxes[b]) > cutoff ||
+           orientedBoxGap(placed.poses[a], primitives[a].half_extent, placed.poses[b], primitives[b].half_extent) >
+               cutoff;
+  }
+};
 
 CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vector<WorldObject> objects)
     : robot_(std::move(robot)), objects_(std::move(objects)), impl_(std::make_unique<Impl>()) {
@@ -399,19 +412,12 @@ bool CollisionModel::inCollision(const Eigen::VectorXd& q) const {
   const auto placed = impl_->place(linkPoses(*robot_, q));
   for (std::size_t i = 0; i < impl_->primitives.size(); ++i) {
     for (const auto& obstacle : impl_->obstacles) {
-      if (!placed.boxes[i].intersects(obstacle.box) || orientedBoxGap(placed.poses[i], impl_->primitives[i].half_extent,
-                                                                      obstacle.pose, obstacle.half_extent) > 0.0) {
-        continue;
-      }
+      if (impl_->apart(placed, i, obstacle, 0.0)) continue;
       if (collide(*impl_->primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) return true;
     }
   }
   for (const auto& [a, b] : impl_->self_pairs) {
-    if (!placed.boxes[a].intersects(placed.boxes[b]) ||
-        orientedBoxGap(placed.poses[a], impl_->primitives[a].half_extent, placed.poses[b],
-                       impl_->primitives[b].half_extent) > 0.0) {
-      continue;
-    }
+    if (impl_->apart(placed, a, b, 0.0)) continue;
     if (collide(*impl_->primitives[a].geometry, placed.poses[a], *impl_->primitives[b].geometry, placed.poses[b])) {
       return true;
     }
@@ -450,10 +456,7 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
     const auto& primitive = impl_->primitives[i];
     for (std::size_t k = 0; k < impl_->obstacles.size(); ++k) {
       const auto& obstacle = impl_->obstacles[k];
-      if (boxGap(placed.boxes[i], obstacle.box) > cutoff ||
-          orientedBoxGap(placed.poses[i], primitive.half_extent, obstacle.pose, obstacle.half_extent) > cutoff) {
-        continue;
-      }
+      if (impl_->apart(placed, i, obstacle, cutoff)) continue;
       SignedDistance entry;
       entry.link = primitive.link;
       entry.primitive = primitive.index;
@@ -467,11 +470,7 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
   const int first_self_pair = static_cast<int>(impl_->primitives.size() * impl_->obstacles.size());
   for (std::size_t s = 0; s < impl_->self_pairs.size(); ++s) {
     const auto [a, b] = impl_->self_pairs[s];
-    if (boxGap(placed.boxes[a], placed.boxes[b]) > cutoff ||
-        orientedBoxGap(placed.poses[a], impl_->primitives[a].half_extent, placed.poses[b],
-                       impl_->primitives[b].half_extent) > cutoff) {
-      continue;
-    }
+    if (impl_->apart(placed, a, b, cutoff)) continue;
     SignedDistance entry;
     entry.pair = first_self_pair + static_cast<int>(s);
     entry.link = impl_->primitives[a].link;
