@@ -173,6 +173,11 @@ def test_the_same_seed_gives_the_same_trajectory_in_a_fresh_process():
     assert np.array_equal(np.asarray(here.trajectory), fresh)  # bit-identical
     other = plan(scene, method="ours", seed=6)
     assert not np.array_equal(np.asarray(here.trajectory), np.asarray(other.trajectory))
+    # Planning leaves the scene as it was (vgc bench's workers reuse a scene for its trials).
+    start, objects = scene.start.copy(), [o.to_dict() for o in scene.objects]
+    again = plan(scene, method="ours", seed=5)
+    assert np.array_equal(np.asarray(again.trajectory), np.asarray(here.trajectory))
+    assert np.array_equal(scene.start, start) and [o.to_dict() for o in scene.objects] == objects
 
 
 def test_the_time_limit_is_honoured():
