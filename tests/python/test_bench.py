@@ -48,22 +48,24 @@ def test_local_and_dask_sweeps_give_identical_trials(tmp_path):
 
 def test_an_interrupted_sweep_resumes_without_losing_or_repeating_a_trial(tmp_path):
     out = tmp_path / "sweep"
-    command = [sys.executable, "-m", "vgc.cli", "bench", "--scenes", "cylinder_2", "--methods", "fixed_goal"]
-    command += ["vg_single", "--trials", "3", "--workers", "1", "--quiet", "--out", str(out)]
+    # Our method takes about a second per trial here, far longer than one poll: the kill always
+    # lands midway (Fixed Goal trials, at 20 ms, could all finish between two polls).
+    command = [sys.executable, "-m", "vgc.cli", "bench", "--scenes", "cylinder_2", "--methods", "ours"]
+    command += ["--trials", "3", "--workers", "1", "--quiet", "--out", str(out)]
     process = subprocess.Popen(command, start_new_session=True)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(load_records(out)) < 2:
-        time.sleep(0.2)
+    while time.monotonic() < deadline and not load_records(out):
+        time.sleep(0.02)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     finished = len(load_records(out))
-    assert 2 <= finished < 6, "the sweep should have been killed midway"
+    assert 1 <= finished < 3, "the sweep should have been killed midway"
     with (out / TRIALS_FILE).open("a") as handle:
         handle.write('{"label": "cut sho')  # a line the kill cut short
     assert subprocess.run(command, check=False).returncode == 0
     lines = (out / TRIALS_FILE).read_text().splitlines()
     keys = [(r["label"], r["method"], r["trial"]) for r in map(json.loads, lines)]
-    assert len(keys) == 6 and len(set(keys)) == 6
+    assert len(keys) == 3 and len(set(keys)) == 3
 
 
 def test_trials_run_with_their_options_and_a_folder_keeps_one_set(tmp_path):
