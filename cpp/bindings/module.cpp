@@ -258,6 +258,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readwrite("min_improvement", &TrajOptOptions::min_improvement)
       .def_readwrite("stop_at_tolerance", &TrajOptOptions::stop_at_tolerance)
       .def_readwrite("max_joint_step", &TrajOptOptions::max_joint_step)
+      .def_readwrite("require_free_ik", &TrajOptOptions::require_free_ik)
       .def_readwrite("max_iterations", &TrajOptOptions::max_iterations)
       .def_readwrite("max_refinements", &TrajOptOptions::max_refinements)
       .def_readwrite("time_limit", &TrajOptOptions::time_limit)

@@ -296,11 +296,21 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       }
       // The nearest solution to the start, preferring collision-free ones.
       double best = std::numeric_limits<double>::infinity();
+      bool any_free = false;
       for (const auto& solution : solutions.solutions) {
         Eigen::VectorXd group(m);
         for (int j = 0; j < m; ++j) group[j] = solution[joints[j]];
-        const double distance = (group - start_group).norm() + (model.inCollision(solution) ? 1e3 : 0.0);
+        const bool collides = model.inCollision(solution);
+        any_free |= !collides;
+        const double distance = (group - start_group).norm() + (collides ? 1e3 : 0.0);
         if (distance < best) best = distance, end = group;
+      }
+      if (!any_free && options.require_free_ik) {
+        result.status = "goal_in_collision";
+        result.message = "each of the " + std::to_string(solutions.solutions.size()) +
+                         " IK solutions found for the goal pose is in collision";
+        result.solve_time = elapsed();
+        return result;
       }
     }
     for (int k = 0; k < waypoints; ++k) {

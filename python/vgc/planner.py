@@ -19,8 +19,9 @@ from .solvers import PlanResult, resample
 
 METHODS = ("ours", "rrt_connect", "fixed_goal", "vg_single", "vg_multi")
 # TrajOpt statuses that reject a grasp pose before any optimisation: the gripper would hit an
-# obstacle there, or IK cannot reach it. The sampler draws again instead (PlannerOptions.grasp_draws).
-REJECTED_GRASP = ("invalid_goal", "unreachable_goal")
+# obstacle there, IK cannot reach it, or (asked for where a redraw is possible) every IK solution
+# collides. The sampler draws again instead (PlannerOptions.grasp_draws).
+REJECTED_GRASP = ("invalid_goal", "unreachable_goal", "goal_in_collision")
 INITIALISATIONS = ("straight", "rrt_connect")
 
 
@@ -86,6 +87,7 @@ class _Run:
     tolerance: float
     waypoints: int
     seed: int = 0  # of the RRT-Connect initialisation, drawn by the query so workers do not matter
+    redrawable: bool = False  # a grasp the sampler can replace: rejected when every IK solution collides
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,7 @@ class _Solver:
         options.max_iterations = self.options.trajopt_iterations
         options.time_limit = max(deadline - time.time(), 1e-3)
         options.stop_at_tolerance = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
+        options.require_free_ik = run.redrawable
         goal = _core.TrajOptGoal.poseGoal(self.link, run.pose)
         initial = np.zeros((0, 0)) if initial is None else initial
         result = _core.solveTrajOpt(
@@ -361,7 +364,8 @@ def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance:
     pending, chosen = list(iterations), {}
     for draw in range(query.options.grasp_draws):
         grasps = [_sample(query, iteration, start_group) for iteration in pending]
-        runs = [_Run(start_group, g.pose, None, tolerance, waypoints, _run_seed(query)) for g in grasps]
+        redrawable = draw + 1 < query.options.grasp_draws
+        runs = [_Run(start_group, g.pose, None, tolerance, waypoints, _run_seed(query), redrawable) for g in grasps]
         outcomes = query.trajopt(runs)
         redraw = []
         for iteration, grasp, outcome in zip(pending, grasps, outcomes, strict=True):

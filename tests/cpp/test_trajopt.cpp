@@ -285,3 +285,34 @@ TEST(TrajOpt, OutOfRangeOptionsNameTheField) {
   // A long trajectory's cost needs no waypoints x waypoints matrix.
   EXPECT_NEAR(trajectoryCost(Eigen::VectorXd::LinSpaced(200000, 0.0, 1.0)), 1.0 / 199999, 1e-15);
 }
+
+TEST(TrajOpt, GoalWhoseEveryIkSolutionCollidesIsRejectedOnRequest) {
+  // A pose goal for the wrist flex link leaves the wrist roll free, but the palm lies on the roll
+  // axis: a sphere there, between the wrist roll link and the fingers, collides with it at every IK
+  // solution, while the goal link itself is clear (so the goal is not ruled out as invalid_goal).
+  const auto robot = test::fetch();
+  const Eigen::VectorXd start = robot->namedConfiguration("ready");
+  Eigen::VectorXd at_goal = start;
+  at_goal[robot->jointIndex("shoulder_pan_joint")] += 0.6;
+  at_goal[robot->jointIndex("elbow_flex_joint")] -= 0.4;
+  WorldObject sphere{"sphere", Shape::sphere(0.03), Eigen::Isometry3d::Identity()};
+  sphere.pose.translation() = 0.5 * (linkPose(*robot, at_goal, robot->linkIndex("gripper_link")).translation() +
+                                     linkPose(*robot, at_goal, robot->linkIndex("wrist_roll_link")).translation());
+  const CollisionModel model(robot, {sphere});
+  ASSERT_FALSE(model.inCollision(start));
+  ASSERT_TRUE(model.inCollision(at_goal));
+  const int link = robot->linkIndex("wrist_flex_link");
+  const auto goal = TrajOptGoal::poseGoal(link, linkPose(*robot, at_goal, link));
+  TrajOptOptions options;
+  options.max_iterations = 3;
+  options.require_free_ik = true;
+  const auto joints = robot->group("arm_with_torso");
+  const TrajOptResult rejected = solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 10, options);
+  EXPECT_FALSE(rejected.success);
+  EXPECT_EQ(rejected.status, "goal_in_collision") << rejected.message;
+  EXPECT_EQ(rejected.iterations, 0);
+  options.require_free_ik = false;  // the default: the optimiser tries anyway
+  const TrajOptResult tried = solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 10, options);
+  EXPECT_NE(tried.status, "goal_in_collision");
+  EXPECT_GT(tried.iterations, 0);
+}

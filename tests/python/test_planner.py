@@ -297,6 +297,19 @@ def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
     assert statuses == {"unreachable_goal" if case == "out of reach" else "invalid_goal"}
 
 
+def test_a_grasp_whose_every_ik_solution_collides_is_drawn_again_not_optimised():
+    # On Box Shelf, with the arm starting inside the shelf, many grasps leave the arm in collision at
+    # every IK solution: with redraws, each is rejected before optimising; in the paper's loop
+    # (one draw per iteration) TrajOpt optimises every grasp it can reach.
+    scene = vgc.load_scene("box_shelf")
+    redrawn = plan(scene, method="ours", seed=0).details["iterations"]
+    screened = [r for r in redrawn if r["status"] == "goal_in_collision"]
+    assert screened and all(r["kind"] == "rejected" and r["sqp_iterations"] == 0 for r in screened)
+    paper = plan(scene, method="ours", seed=0, options=planner_options(grasp_draws=1)).details["iterations"]
+    assert all(r["status"] != "goal_in_collision" for r in paper)
+    assert sum(r["kind"] == "outer" for r in paper) == PlannerOptions().max_iterations
+
+
 def validity_sweep(shared, tmp_path, kinds_and_seeds):
     """Every method on generated scenes: every success must pass every check, failures say why."""
     from vgc.generate import generate_scenes
