@@ -49,6 +49,7 @@ class PlannerOptions:
     grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
+    rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
 
     def validate(self) -> "PlannerOptions":
         checks = {
@@ -69,6 +70,7 @@ class PlannerOptions:
             "workers": isinstance(self.workers, int) and 1 <= self.workers <= 64,
             "grasp_draws": isinstance(self.grasp_draws, int) and 1 <= self.grasp_draws <= 1000,
             "initialisation": self.initialisation in INITIALISATIONS,
+            "rrt_fallback": isinstance(self.rrt_fallback, int) and self.rrt_fallback >= 0,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -86,7 +88,7 @@ class _Run:
     initial: np.ndarray | None
     tolerance: float
     waypoints: int
-    seed: int = 0  # of the RRT-Connect initialisation, drawn by the query so workers do not matter
+    rrt_seed: int | None = None  # Without `initial`: start from an RRT-Connect path seeded so (None: straight)
     redrawable: bool = False  # a grasp the sampler can replace: rejected when every IK solution collides
 
 
@@ -124,7 +126,7 @@ class _Solver:
         start = self.scene.start.copy()
         start[self.joints] = run.start_group
         initial = run.initial
-        if initial is None and self.options.initialisation == "rrt_connect":
+        if initial is None and run.rrt_seed is not None:
             initial = self.rrt_path(start, run, deadline)
         source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
         options = _core.TrajOptOptions()
@@ -154,7 +156,9 @@ class _Solver:
         """An RRT-Connect path from `start` to a collision-free IK solution of the run's pose,
         resampled to its waypoints; None where there is none (TrajOpt then starts from the
         straight line, and rejects the grasp if it must)."""
-        goals = collision_free_ik(self.scene, self.joints, self.link, run.pose, start, run.seed, deadline - time.time())
+        goals = collision_free_ik(
+            self.scene, self.joints, self.link, run.pose, start, run.rrt_seed, deadline - time.time()
+        )
         if not goals:
             return None
         budget = min(self.options.rrt_time_limit, deadline - time.time())
@@ -163,7 +167,7 @@ class _Solver:
             self.joints,
             start,
             goals,
-            _rrt_options(run.seed, budget, run.waypoints, self.options.rrt_max_samples),
+            _rrt_options(run.rrt_seed, budget, run.waypoints, self.options.rrt_max_samples),
         )
         return resample(np.asarray(path.trajectory), run.waypoints) if path.success else None
 
@@ -356,8 +360,11 @@ def _sample(query: _Query, iteration: int, start_group: np.ndarray) -> Grasp:
     return grasp
 
 
-def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance: float, waypoints: int, **state):
-    """(grasp, outcome) per iteration: TrajOpt from `start_group` to a random grasp. A grasp that
+def _sampled_runs(
+    query: _Query, iterations, start_group: np.ndarray, tolerance: float, waypoints: int, rrt: bool, **state
+):
+    """(grasp, outcome) per iteration: TrajOpt from `start_group` to a random grasp (from an
+    RRT-Connect path to it where `rrt`, else from the straight line). A grasp that
     TrajOpt rejects before optimising is logged as "rejected" and redrawn, up to grasp_draws draws
     per iteration, so MaxIters counts runs that optimised. Draws happen in iteration order, round
     by round, so the answer does not depend on how many workers run the batch."""
@@ -365,7 +372,9 @@ def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance:
     for draw in range(query.options.grasp_draws):
         grasps = [_sample(query, iteration, start_group) for iteration in pending]
         redrawable = draw + 1 < query.options.grasp_draws
-        runs = [_Run(start_group, g.pose, None, tolerance, waypoints, _run_seed(query), redrawable) for g in grasps]
+        runs = [
+            _Run(start_group, g.pose, None, tolerance, waypoints, _rrt_seed(query, rrt), redrawable) for g in grasps
+        ]
         outcomes = query.trajopt(runs)
         redraw = []
         for iteration, grasp, outcome in zip(pending, grasps, outcomes, strict=True):
@@ -380,10 +389,14 @@ def _sampled_runs(query: _Query, iterations, start_group: np.ndarray, tolerance:
     return [chosen[iteration] for iteration in iterations]
 
 
-def _run_seed(query: _Query) -> int:
-    """A seed for the run's RRT-Connect initialisation; none is drawn for straight lines, which
-    keeps their random stream as it was."""
-    return int(query.rng.integers(2**31)) if query.options.initialisation == "rrt_connect" else 0
+def _rrt_seed(query: _Query, rrt: bool) -> int | None:
+    """A seed for a run's RRT-Connect initialisation where `rrt`, else None (a straight line): none
+    is drawn for straight lines, which keeps their random stream as it was."""
+    return int(query.rng.integers(2**31)) if rrt else None
+
+
+def _always_rrt(query: _Query) -> bool:
+    return query.options.initialisation == "rrt_connect"
 
 
 def _variable_goal(query: _Query, grasps: int):
@@ -392,7 +405,7 @@ def _variable_goal(query: _Query, grasps: int):
     best = None
     options = query.options
     for iteration, (grasp, result) in enumerate(
-        _sampled_runs(query, range(grasps), start, options.mu_max, options.waypoints)
+        _sampled_runs(query, range(grasps), start, options.mu_max, options.waypoints, _always_rrt(query))
     ):
         query.log(iteration, "outer", grasp, result)
         if result.success and (best is None or result.cost < best[0].cost):
@@ -409,9 +422,8 @@ def _fixed_goal(query: _Query):
     grasp = query.facing(start, query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
     if query.recording is not None:
         query.recording.log_grasp(0, grasp)
-    (result,) = query.trajopt(
-        [_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints, _run_seed(query))]
-    )
+    seed = _rrt_seed(query, _always_rrt(query))
+    (result,) = query.trajopt([_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints, seed)])
     query.log(0, "outer", grasp, result)
     return _best_or_failure(query, (result, grasp) if result.success else None)
 
@@ -469,8 +481,13 @@ def _ours(query: _Query):
     first waypoints are committed (N shrinks), mu tightens towards mu_max and s_thres grows by one.
     Whenever mu <= mu_max, a success is refined: committed + current waypoints re-optimised over the
     whole horizon, and a valid result becomes a candidate. The answer is the cheapest candidate.
+
+    Beyond the paper: once `rrt_fallback` outer runs that optimised have failed in a row, every
+    later run towards a sampled grasp starts from an RRT-Connect path instead of a straight line.
     """
     options = query.options
+    rrt = _always_rrt(query)
+    failures = 0  # outer runs that optimised and failed, in a row
     mu = options.mu0_factor * options.mu_max
     committed = query.scene.start[query.joints][None, :].copy()  # row 0 is the start
     horizon, successes, threshold = options.waypoints, 0, 1
@@ -483,9 +500,11 @@ def _ours(query: _Query):
         iterations = range(first, min(first + options.batch, options.max_iterations))
         refine = []
         for iteration, (grasp, result) in zip(
-            iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, **state), strict=True
+            iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, rrt, **state), strict=True
         ):
             successes += int(result.success)
+            if result.status not in REJECTED_GRASP:
+                failures = 0 if result.success else failures + 1
             query.log(iteration, "outer", grasp, result, s=successes, **state)
             if result.success:
                 pending.append((result, grasp))
@@ -501,7 +520,7 @@ def _ours(query: _Query):
             for entry in refine
         ]
         if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
-            runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _run_seed(query))) for entry in refine]
+            runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _rrt_seed(query, rrt))) for entry in refine]
         for (iteration, grasp, _), run in runs:
             refinements.append((iteration, grasp, state, query.reserve(), query.submit(run)))
         if successes >= threshold:
@@ -513,6 +532,9 @@ def _ours(query: _Query):
             mu = max(mu * options.mu_decay, options.mu_max)
             threshold += 1
             successes, pending = 0, []
+        # Straight lines that keep failing meet obstacles they cannot leave (a cage, a deep box): the
+        # paper's scenes failed at most 4 in a row in 1,200 queries (docs/grasps.md).
+        rrt |= 0 < options.rrt_fallback <= failures
         if query.recording is not None:
             query.recording.log_state(iterations[-1], mu, horizon, successes, threshold, committed)
     candidates = []

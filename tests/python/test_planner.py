@@ -211,6 +211,7 @@ def test_bad_input_is_named():
         (dict(options=dataclasses.replace(PlannerOptions(), commit_fraction=1.5)), "commit_fraction"),
         (dict(options=dataclasses.replace(PlannerOptions(), initialisation="spline")), "initialisation"),
         (dict(options=dataclasses.replace(PlannerOptions(), grasp_draws=0)), "grasp_draws"),
+        (dict(options=dataclasses.replace(PlannerOptions(), rrt_fallback=-1)), "rrt_fallback"),
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=0)), "rrt_max_samples"),
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=2.5)), "rrt_max_samples"),
     ]
@@ -240,6 +241,26 @@ def test_rrt_connect_initialisation_gives_valid_seeded_plans(shared):
     assert np.array_equal(np.asarray(first.trajectory), np.asarray(again.trajectory))
     straight = plan(scene, method="vg_multi", seed=1)
     assert {r["initial"] for r in straight.details["iterations"] if r["kind"] == "outer"} == {"straight"}
+
+
+def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
+    """After `rrt_fallback` failed outer runs in a row, every later run towards a sampled grasp
+    (outer, and refinement afresh) starts from an RRT-Connect path; before, from straight lines."""
+    scene = vgc.load_scene("box_table")
+    options = {"max_iterations": 6}  # mu reaches mu_max at the fifth
+    switched = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=1, **options))
+    assert switched.success, switched.message
+    assert_valid(switched, shared)
+    runs = [r for r in switched.details["iterations"] if r["kind"] != "rejected"]
+    assert runs[0]["kind"] == "outer" and not runs[0]["success"] and runs[0]["initial"] == "straight"
+    later = runs[1:]
+    assert {r["initial"] for r in later if r["kind"] == "outer"} == {"rrt_connect"}
+    assert {r["initial"] for r in later if r["kind"] == "refinement"} == {"given", "rrt_connect"}
+    # This seed never fails 5 runs in a row: the default leaves it as with no fallback at all.
+    default = plan(scene, method="ours", seed=1, options=planner_options(**options))
+    never = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=0, **options))
+    assert np.array_equal(np.asarray(default.trajectory), np.asarray(never.trajectory))
+    assert {r["initial"] for r in never.details["iterations"]} <= {"straight", "given"}
 
 
 def test_a_plan_is_recorded_step_by_step(tmp_path):
