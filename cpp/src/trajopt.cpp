@@ -1,7 +1,6 @@
 #include "vgc/trajopt.hpp"
 
 #include <IpIpoptApplication.hpp>
-#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -147,9 +146,6 @@ void checkWeights(const CostWeights& weights, const std::string& source) {
 /// rows, whose factorisations cannot be interrupted (with MUMPS: minutes, or a crash of Ipopt).
 constexpr int kMaxSegmentSamples = 64;
 
-/// IK solutions sought before a goal whose first ones all collide is rejected (require_free_ik).
-constexpr int kFreeIkSearch = 16;
-
 /// Throws InvalidInput naming the first field out of range. The upper bounds keep the QPs' numbers
 /// far from overflow (Ipopt crashed on a jerk weight of 1e300) and their sizes bounded.
 void checkOptions(const TrajOptOptions& options, int objects) {
@@ -290,18 +286,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       ik.time_limit = std::max(0.05, 0.2 * options.time_limit);
       ik.position_tolerance = 0.5 * options.position_tolerance;
       ik.orientation_tolerance = 0.5 * options.orientation_tolerance;
-      IkResult solutions = solveIk(robot, joints, goal.link, goal.pose, start, ik);
-      auto collisionFree = [&](const IkResult& found) {
-        return std::any_of(found.solutions.begin(), found.solutions.end(),
-                           [&](const Eigen::VectorXd& solution) { return !model.inCollision(solution); });
-      };
-      // Before rejecting a goal whose every IK solution collides, search again for more solutions
-      // (same seed: the ones already found come first again, then new ones).
-      if (options.require_free_ik && !solutions.solutions.empty() && !collisionFree(solutions)) {
-        ik.max_solutions = kFreeIkSearch;
-        ik.max_attempts *= kFreeIkSearch / std::max(1, IkOptions{}.max_solutions);
-        solutions = solveIk(robot, joints, goal.link, goal.pose, start, ik);
-      }
+      const IkResult solutions = solveIk(robot, joints, goal.link, goal.pose, start, ik);
       // The optimiser cannot reach a pose that IK (which ignores obstacles) cannot.
       if (solutions.solutions.empty()) {
         result.status = "unreachable_goal";

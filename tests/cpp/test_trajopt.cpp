@@ -1,11 +1,8 @@
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 #include "../../cpp/src/trajopt_sqp.hpp"
 #include "support.hpp"
 #include "vgc/errors.hpp"
-#include "vgc/inverse_kinematics.hpp"
 #include "vgc/trajectory_check.hpp"
 #include "vgc/trajopt.hpp"
 
@@ -318,46 +315,4 @@ TEST(TrajOpt, GoalWhoseEveryIkSolutionCollidesIsRejectedOnRequest) {
   const TrajOptResult tried = solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 10, options);
   EXPECT_NE(tried.status, "goal_in_collision");
   EXPECT_GT(tried.iterations, 0);
-}
-
-TEST(TrajOpt, GoalIsRejectedOnlyWhenFurtherIkSolutionsCollideToo) {
-  // Spheres on the forearms of the first IK solutions TrajOpt finds for a gripper pose (its own
-  // IK options, so the same solutions in the same order), none on the gripper: every one of those
-  // collides, a later solution does not, and the goal must not be rejected.
-  const auto robot = test::fetch();
-  const Eigen::VectorXd start = robot->namedConfiguration("ready");
-  Eigen::VectorXd at_goal = start;
-  at_goal[robot->jointIndex("shoulder_pan_joint")] += 0.6;
-  at_goal[robot->jointIndex("elbow_flex_joint")] -= 0.4;
-  const int gripper = robot->linkIndex("gripper_link");
-  const auto goal = TrajOptGoal::poseGoal(gripper, linkPose(*robot, at_goal, gripper));
-  const auto joints = robot->group("arm_with_torso");
-  TrajOptOptions options;
-  options.max_iterations = 3;
-  options.require_free_ik = true;
-  IkOptions ik;  // as solveTrajOpt asks for them, but many more
-  ik.time_limit = 0.2 * options.time_limit;
-  ik.position_tolerance = 0.5 * options.position_tolerance;
-  ik.orientation_tolerance = 0.5 * options.orientation_tolerance;
-  ik.max_solutions = 16;
-  ik.max_attempts *= 4;
-  const auto found = solveIk(*robot, joints, gripper, goal.pose, start, ik).solutions;
-  const int first = IkOptions{}.max_solutions;
-  ASSERT_GT(static_cast<int>(found.size()), first);
-  auto forearm = [&](const Eigen::VectorXd& q) {
-    return 0.5 * (linkPose(*robot, q, robot->linkIndex("elbow_flex_link")).translation() +
-                  linkPose(*robot, q, robot->linkIndex("wrist_flex_link")).translation());
-  };
-  std::vector<WorldObject> spheres;
-  for (int i = 0; i < first; ++i) {
-    spheres.push_back({"sphere" + std::to_string(i), Shape::sphere(0.02), Eigen::Isometry3d::Identity()});
-    spheres.back().pose.translation() = forearm(found[i]);
-  }
-  const CollisionModel model(robot, spheres);
-  ASSERT_FALSE(model.inCollision(start));
-  for (int i = 0; i < first; ++i) ASSERT_TRUE(model.inCollision(found[i])) << i;
-  ASSERT_TRUE(std::any_of(found.begin() + first, found.end(), [&](const auto& q) { return !model.inCollision(q); }));
-  const TrajOptResult result = solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 10, options);
-  EXPECT_NE(result.status, "goal_in_collision") << result.message;
-  EXPECT_GT(result.iterations, 0);
 }

@@ -54,12 +54,11 @@ struct TrajOptOptions {
   double min_improvement = 0.005;                ///< SQP converged: a step promises less than this share of the merit.
   bool stop_at_tolerance = false;  ///< Stop once every violation is within the tolerance (no cost polish).
   double max_joint_step = 0.0;     ///< Largest joint change between waypoints (rad or m); 0 = none.
-  bool require_free_ik =
-      false;  ///< Pose goal, no initial trajectory: reject it when every IK solution (up to 16) collides.
-  int max_iterations = 100;  ///< SQP iterations (convexifications) over the whole call.
-  int max_refinements = 3;   ///< Rounds with denser collision samples where the dense check fails.
-  double time_limit = 10.0;  ///< Wall-clock budget of the whole call (s).
-  int print_level = 0;       ///< 0 silent; 1 one line per SQP step (stderr); more: Ipopt's level + 1.
+  bool require_free_ik = false;    ///< Pose goal, no initial trajectory: reject it when every IK solution collides.
+  int max_iterations = 100;        ///< SQP iterations (convexifications) over the whole call.
+  int max_refinements = 3;         ///< Rounds with denser collision samples where the dense check fails.
+  double time_limit = 10.0;        ///< Wall-clock budget of the whole call (s).
+  int print_level = 0;             ///< 0 silent; 1 one line per SQP step (stderr); more: Ipopt's level + 1.
 };
 
 /// @brief What solveTrajOpt found. Violations are maxima over the whole trajectory.
