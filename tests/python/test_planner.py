@@ -247,7 +247,7 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     """After `rrt_fallback` failed outer runs in a row, every later run towards a sampled grasp
     (outer, and refinement afresh) starts from an RRT-Connect path; before, from straight lines."""
     scene = vgc.load_scene("box_table")
-    options = {"max_iterations": 6}  # mu reaches mu_max at the fifth
+    options = {"max_iterations": 6}  # enough for mu to reach mu_max (three successes) and refinements
     switched = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=1, **options))
     assert switched.success, switched.message
     assert_valid(switched, shared)
