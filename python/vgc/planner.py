@@ -50,6 +50,7 @@ class PlannerOptions:
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
+    refine_loose: bool = True  # Ours: with no candidate after MaxIters, refine the successes found at mu > mu_max.
 
     def validate(self) -> "PlannerOptions":
         checks = {
@@ -483,7 +484,9 @@ def _ours(query: _Query):
     whole horizon, and a valid result becomes a candidate. The answer is the cheapest candidate.
 
     Beyond the paper: once `rrt_fallback` outer runs that optimised have failed in a row, every
-    later run towards a sampled grasp starts from an RRT-Connect path instead of a straight line.
+    later run towards a sampled grasp starts from an RRT-Connect path instead of a straight line;
+    and with `refine_loose`, a query that ends without a candidate refines the successes it found
+    at mu > mu_max.
     """
     options = query.options
     rrt = _always_rrt(query)
@@ -493,6 +496,7 @@ def _ours(query: _Query):
     horizon, successes, threshold = options.waypoints, 0, 1
     limit = int(np.floor(options.max_committed * options.waypoints))
     pending, refinements = [], []
+    loose = []  # successes at mu > mu_max, with the committed waypoints and the state they had
     for first in range(0, options.max_iterations, options.batch):
         if query.remaining() <= 0:
             break
@@ -510,19 +514,11 @@ def _ours(query: _Query):
                 pending.append((result, grasp))
                 if mu <= options.mu_max * (1 + 1e-9):
                     refine.append((iteration, grasp, result))
-        # Refinement: the committed waypoints joined to each solution, optimised over the whole horizon
-        # (and with refine_from_start, the same grasp afresh from the start). Nothing later depends on
-        # a refinement but the final choice, so with workers the refinements run in the background
-        # while the outer iterations go on.
-        full = (options.mu_max, options.waypoints)
-        runs = [
-            (entry, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
-            for entry in refine
-        ]
-        if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
-            runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _rrt_seed(query, rrt))) for entry in refine]
-        for (iteration, grasp, _), run in runs:
-            refinements.append((iteration, grasp, state, query.reserve(), query.submit(run)))
+                else:
+                    loose.append(((iteration, grasp, result), committed, state))
+        # Nothing later depends on a refinement but the final choice, so with workers the
+        # refinements run in the background while the outer iterations go on.
+        refinements += _refine(query, refine, committed, rrt, state)
         if successes >= threshold:
             best = min(pending, key=lambda entry: entry[0].cost)[0].trajectory
             count = min(int(np.ceil(options.commit_fraction * horizon)), limit - (len(committed) - 1), horizon - 3)
@@ -537,16 +533,45 @@ def _ours(query: _Query):
         rrt |= 0 < options.rrt_fallback <= failures
         if query.recording is not None:
             query.recording.log_state(iterations[-1], mu, horizon, successes, threshold, committed)
+    candidates = _candidates(query, refinements)
+    if not candidates and options.refine_loose and query.remaining() > 0:
+        # The iterations ran out before mu reached mu_max, or none succeeded there: the successes at a
+        # looser tolerance, refined at mu_max, are the last chance (a cage's runs from RRT-Connect
+        # paths, docs/grasps.md).
+        late = []
+        for entry, committed_then, state in loose:
+            late += _refine(query, [entry], committed_then, rrt, state)
+        candidates = _candidates(query, late)
+    best = min(candidates, key=lambda entry: entry[0].cost) if candidates else None
+    return _best_or_failure(query, best)
+
+
+def _refine(query: _Query, entries: list, committed: np.ndarray, rrt: bool, state: dict) -> list:
+    """Submits the refinements of successful outer runs (iteration, grasp, outcome): the committed
+    waypoints joined to each solution, optimised over the whole horizon at mu_max, and with
+    refine_from_start the same grasp afresh from the start. Returns what _candidates collects."""
+    options = query.options
+    full = (options.mu_max, options.waypoints)
+    runs = [
+        (entry, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
+        for entry in entries
+    ]
+    if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
+        runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _rrt_seed(query, rrt))) for entry in entries]
+    return [(iteration, grasp, state, query.reserve(), query.submit(run)) for (iteration, grasp, _), run in runs]
+
+
+def _candidates(query: _Query, refinements: list) -> list:
+    """The valid refinements (outcome, grasp), each logged at its place, in the order submitted."""
     candidates = []
-    for iteration, grasp, state, place, future in refinements:  # in the order they were submitted
+    for iteration, grasp, state, place, future in refinements:
         refined = future.result()
         query.log(iteration, "refinement", grasp, refined, at=place, **state)
         if refined.success:
             candidates.append((refined, grasp))
             if query.recording is not None:
                 query.recording.log_candidate(iteration, refined.trajectory, refined.cost)
-    best = min(candidates, key=lambda entry: entry[0].cost) if candidates else None
-    return _best_or_failure(query, best)
+    return candidates
 
 
 def _best_or_failure(query: _Query, best):

@@ -263,6 +263,28 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     assert {r["initial"] for r in never.details["iterations"]} <= {"straight", "given"}
 
 
+def test_a_query_without_candidates_refines_its_loose_successes(shared):
+    """Two iterations end before mu reaches mu_max, so the paper's loop refines nothing and fails;
+    with `refine_loose` (the default) the successes at mu > mu_max are refined at mu_max instead."""
+    scene = vgc.load_scene("cylinder_2")
+    options = {"max_iterations": 2}
+    paper = plan(scene, method="ours", seed=0, options=planner_options(refine_loose=False, **options))
+    assert not paper.success and paper.status == "no_solution"
+    assert [r["kind"] for r in paper.details["iterations"] if r["kind"] != "rejected"] == ["outer", "outer"]
+    result = plan(scene, method="ours", seed=0, options=planner_options(**options))
+    assert result.success, result.message
+    assert_valid(result, shared)
+    runs = result.details["iterations"]
+    outer = [r for r in runs if r["kind"] == "outer"]
+    assert [r["success"] for r in outer] == [True, True]
+    assert all(r["mu"] > result.details["options"]["mu_max"] for r in outer)
+    refined = [r for r in runs if r["kind"] == "refinement"]
+    # Iteration 0 had nothing committed (its outer run was the refinement afresh); iteration 1 both.
+    assert [(r["iteration"], r["initial"]) for r in refined] == [(0, "given"), (1, "given"), (1, "straight")]
+    assert result.cost == pytest.approx(min(r["cost"] for r in refined if r["success"]))
+    assert all(r["constraint_violation"] <= result.details["options"]["mu_max"] for r in refined if r["success"])
+
+
 def test_a_plan_is_recorded_step_by_step(tmp_path):
     scene = vgc.load_scene("cylinder_2")
     path = tmp_path / "plan.rrd"
