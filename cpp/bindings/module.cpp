@@ -142,6 +142,7 @@ PYBIND11_MODULE(_core, core) {
 
   Class<IkResult>(m, "IkResult")
       .def_readonly("solutions", &IkResult::solutions)
+      .def_readonly("beyond_reach", &IkResult::beyond_reach)
       .def_readonly("attempts", &IkResult::attempts)
       .def_readonly("iterations", &IkResult::iterations)
       .def_readonly("solve_time", &IkResult::solve_time)
@@ -156,6 +157,11 @@ PYBIND11_MODULE(_core, core) {
       },
       py::arg("robot"), py::arg("joints"), py::arg("link"), py::arg("target"), py::arg("seed_configuration"),
       py::arg("options") = IkOptions());
+
+  Class<ReachBall>(m, "ReachBall")
+      .def_readonly("centre", &ReachBall::centre)
+      .def_readonly("radius", &ReachBall::radius);
+  m.def("reachBall", &reachBall, py::arg("robot"), py::arg("joints"), py::arg("link"), py::arg("configuration"));
 
   Class<WorldObject>(m, "WorldObject")
       .def(py::init([](const std::string& id, const Shape& shape, const Eigen::Matrix4d& pose) {

@@ -50,6 +50,33 @@ void checkOptions(const IkOptions& options) {
 
 }  // namespace
 
+ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int link,
+                    const Eigen::VectorXd& configuration) {
+  robot.checkConfiguration(configuration, "configuration");
+  robot.checkLink(link, "reachBall");
+  robot.checkJoints(joints, "reachBall");
+  const auto poses = linkPoses(robot, configuration);
+  std::vector<bool> moving(robot.joints().size(), false);
+  for (int joint : joints) moving[joint] = true;
+  // The origins of the links right below the moving joints, from `link` up to the root: a revolute
+  // joint turns its link about an axis through that origin, so only prismatic joints change the
+  // distances between consecutive ones.
+  ReachBall ball;
+  ball.centre = poses[link].translation();
+  double travel = 0.0;
+  for (int l = link; l >= 0; l = robot.links()[l].parent) {
+    const int joint = robot.links()[l].joint;
+    if (joint < 0 || !moving[joint]) continue;
+    ball.radius += (poses[l].translation() - ball.centre).norm();
+    ball.centre = poses[l].translation();
+    const Joint& info = robot.joints()[joint];
+    if (info.type == JointType::Prismatic) travel += info.upper - info.lower;
+  }
+  ball.radius += travel;
+  if (!std::isfinite(ball.radius)) ball.radius = INFINITY;
+  return ball;
+}
+
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options) {
   robot.checkConfiguration(seed_configuration, "seed_configuration");
@@ -61,6 +88,12 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   std::mt19937_64 generator(options.seed);
   IkResult result;
+  const ReachBall ball = reachBall(robot, joints, link, seed_configuration);
+  if ((target.translation() - ball.centre).norm() > ball.radius + options.position_tolerance) {
+    result.beyond_reach = true;
+    result.solve_time = elapsed();
+    return result;
+  }
   const int m = static_cast<int>(joints.size());
   Eigen::VectorXd q = seed_configuration;
   for (int attempt = 0; attempt < options.max_attempts; ++attempt) {

@@ -290,7 +290,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       // The optimiser cannot reach a pose that IK (which ignores obstacles) cannot.
       if (solutions.solutions.empty()) {
         result.status = "unreachable_goal";
-        result.message = "no IK solution for the goal pose in " + std::to_string(solutions.attempts) + " attempts";
+        result.message = solutions.beyond_reach ? "the goal pose is beyond the reach of the planning group"
+                                                : "no IK solution for the goal pose in " +
+                                                      std::to_string(solutions.attempts) + " attempts";
         result.solve_time = elapsed();
         return result;
       }

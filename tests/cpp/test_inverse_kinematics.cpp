@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "support.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/inverse_kinematics.hpp"
@@ -49,14 +51,51 @@ TEST(InverseKinematics, SameSeedSameSolutions) {
 
 TEST(InverseKinematics, UnreachablePoseFails) {
   const auto robot = test::fetch();
-  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
-  target.translation() = Eigen::Vector3d(3.0, 0.0, 1.0);
+  const int gripper = robot->linkIndex("gripper_link");
+  const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
   IkOptions options;
   options.max_attempts = 5;
-  const auto result = solveIk(*robot, robot->group("arm"), robot->linkIndex("gripper_link"), target,
-                              robot->namedConfiguration("tuck"), options);
-  EXPECT_FALSE(result.success());
-  EXPECT_EQ(result.attempts, 5);
+  // Beyond the reach ball: no attempt at all.
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(3.0, 0.0, 1.0);
+  const auto beyond = solveIk(*robot, robot->group("arm"), gripper, far, tuck, options);
+  EXPECT_FALSE(beyond.success());
+  EXPECT_TRUE(beyond.beyond_reach);
+  EXPECT_EQ(beyond.attempts, 0);
+  // Inside the ball but below the floor and upside down: every attempt runs and fails.
+  Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
+  inside.translation() = reachBall(*robot, robot->group("arm"), gripper, tuck).centre + Eigen::Vector3d(0, 0, -1.0);
+  const auto failed = solveIk(*robot, robot->group("arm"), gripper, inside, tuck, options);
+  EXPECT_FALSE(failed.success());
+  EXPECT_FALSE(failed.beyond_reach);
+  EXPECT_EQ(failed.attempts, 5);
+}
+
+TEST(InverseKinematics, ReachBallHoldsEveryForwardKinematicsPosition) {
+  const auto robot = test::fetch();
+  const int gripper = robot->linkIndex("gripper_link");
+  const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
+  std::mt19937_64 generator(7);
+  for (const char* group : {"arm", "arm_with_torso"}) {
+    const auto& joints = robot->group(group);
+    const ReachBall ball = reachBall(*robot, joints, gripper, tuck);
+    ASSERT_TRUE(std::isfinite(ball.radius));
+    double farthest = 0.0;
+    for (int trial = 0; trial < 2000; ++trial) {
+      Eigen::VectorXd q = tuck;
+      const Eigen::VectorXd random = test::randomConfiguration(*robot, generator);
+      for (int joint : joints) q[joint] = random[joint];
+      const double distance = (linkPose(*robot, q, gripper).translation() - ball.centre).norm();
+      EXPECT_LE(distance, ball.radius + 1e-12) << group;
+      farthest = std::max(farthest, distance);
+    }
+    // A bound, but not a loose one: stretched postures come near it.
+    EXPECT_GT(farthest, 0.8 * ball.radius) << group;
+  }
+  // A link no joint of the group moves stays where it is.
+  const ReachBall fixed = reachBall(*robot, robot->group("arm"), robot->linkIndex("base_link"), tuck);
+  EXPECT_EQ(fixed.radius, 0.0);
+  EXPECT_TRUE(fixed.centre.isApprox(linkPose(*robot, tuck, robot->linkIndex("base_link")).translation()));
 }
 
 TEST(InverseKinematics, RejectsBadArguments) {

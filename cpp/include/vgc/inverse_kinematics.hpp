@@ -25,16 +25,32 @@ struct IkOptions {
 /// @brief What solveIk found.
 struct IkResult {
   std::vector<Eigen::VectorXd> solutions;              ///< Full configurations reaching the target, in order found.
+  bool beyond_reach = false;                           ///< The target lies outside reachBall: no attempt was made.
   int attempts = 0;                                    ///< Attempts made.
   int iterations = 0;                                  ///< Iterations over all attempts.
   double solve_time = 0.0;                             ///< Wall-clock time (s).
   bool success() const { return !solutions.empty(); }  ///< At least one solution.
 };
 
+/// @brief A ball (base frame) holding every position of a link's origin.
+struct ReachBall {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< The topmost moving joint's frame origin in `configuration`.
+  double radius = 0.0;                               ///< Infinite when a prismatic joint on the way is unbounded.
+};
+
+/// @brief Where `link` can reach by moving `joints` (the others as in `configuration`).
+///
+/// The distances between the frame origins of consecutive moving joints on the way from the root
+/// to `link`, which no revolute joint changes, plus the travel of each prismatic joint: a bound,
+/// not the exact workspace.
+ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int link,
+                    const Eigen::VectorXd& configuration);
+
 /// @brief Finds configurations placing `link` at `target` (base frame) by moving only `joints`.
 ///
 /// Joints outside `joints` keep their values from `seed_configuration`, which also starts the
-/// first attempt. Continuous joints are wrapped into [-pi, pi].
+/// first attempt. Continuous joints are wrapped into [-pi, pi]. A target outside reachBall (by more
+/// than the position tolerance) fails at once.
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options = {});
 
