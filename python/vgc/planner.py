@@ -46,7 +46,7 @@ class PlannerOptions:
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
     batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
     workers: int = 1  # Threads for TrajOpt runs side by side (a batch's; refinements in the background); same answer.
-    grasp_draws: int = 10  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
+    grasp_draws: int = 100  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
