@@ -22,6 +22,29 @@ def test_forward_kinematics_matches_reference_urdf(shared, fetch):
             np.testing.assert_allclose(pose, reference[link.name], atol=1e-9, err_msg=link.name)
 
 
+def test_reach_ball_holds_the_reference_gripper_positions(shared, fetch):
+    # The reference URDF's gripper positions over random arm and torso postures, the rest tucked.
+    rng = np.random.default_rng(1)
+    names = [j.name for j in fetch.joints]
+    joints = list(fetch.group("arm_with_torso"))
+    tuck = fetch.namedConfiguration("tuck")
+    ball = _core.reachBall(fetch, joints, fetch.linkIndex("gripper_link"), tuck)
+    lower = np.where(np.isfinite(fetch.lowerLimits()), fetch.lowerLimits(), -np.pi)
+    upper = np.where(np.isfinite(fetch.upperLimits()), fetch.upperLimits(), np.pi)
+    distances = []
+    for _ in range(300):
+        q = tuck.copy()
+        q[joints] = rng.uniform(lower[joints], upper[joints])
+        reference = reference_fk(shared / "fetch" / "fetch.urdf", dict(zip(names, q, strict=True)))
+        distances.append(np.linalg.norm(reference["gripper_link"][:3, 3] - ball.centre))
+    assert max(distances) <= ball.radius
+    # IK does not try a target just beyond the ball, and says so.
+    target = np.eye(4)
+    target[:3, 3] = ball.centre + np.array([0.0, ball.radius + 0.01, 0.0])
+    result = _core.solveIk(fetch, joints, fetch.linkIndex("gripper_link"), target, tuck)
+    assert result.beyond_reach and result.attempts == 0 and not result.success
+
+
 def outside_distance(primitive, points):
     """Distance from each point (link frame) to the primitive, 0 inside."""
     pose = primitive.pose
