@@ -73,7 +73,6 @@ ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int
     if (info.type == JointType::Prismatic) travel += info.upper - info.lower;
   }
   ball.radius += travel;
-  if (!std::isfinite(ball.radius)) ball.radius = INFINITY;
   return ball;
 }
 
