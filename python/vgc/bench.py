@@ -141,25 +141,42 @@ def run_trial(trial: Trial) -> dict:
     }
 
 
-def load_records(out: Path) -> list[dict]:
-    """The finished trials in `out`; a line cut short by a crash is dropped from the file."""
+RECORD_FIELDS = {"label": str, "method": str, "trial": int, "success": bool, "cost": float, "planning_time_s": float}
+
+
+def load_records(out: Path, repair: bool = False) -> list[dict]:
+    """The finished trials in `out`. A last line without its newline was cut short by a crash: it
+    is skipped, and with `repair` (a sweep about to append) removed from the file. Any other line
+    that is not a trial record raises InvalidInputError naming the file and line; the file is then
+    left as it is."""
     path = out / TRIALS_FILE
     if not path.is_file():
         return []
-    records, good_bytes = [], 0
-    with path.open("rb") as handle:
-        for line in handle:
-            if not line.endswith(b"\n"):
-                break
-            try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError:
-                break
-            good_bytes += len(line)
-    if good_bytes != path.stat().st_size:
+    data = path.read_bytes()
+    lines = data.split(b"\n")
+    torn = lines.pop()  # empty when the file ends with its newline
+    records = [_record(line, path, number) for number, line in enumerate(lines, 1)]
+    if torn and repair:
         with path.open("r+b") as handle:
-            handle.truncate(good_bytes)
+            handle.truncate(len(data) - len(torn))
     return records
+
+
+def _record(line: bytes, path: Path, number: int) -> dict:
+    """One line of trials.jsonl, checked to hold what the report and the resume read."""
+    where = f"{path}:{number}"
+    try:
+        record = json.loads(line)
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise invalid(where, "record", f"not JSON ({error.__class__.__name__}: {error})") from None
+    if not isinstance(record, dict):
+        raise invalid(where, "record", f"expected a JSON object, got {type(record).__name__}")
+    for name, kind in RECORD_FIELDS.items():
+        value = record.get(name)
+        numeric = kind in (int, float) and isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not (numeric if kind in (int, float) else isinstance(value, kind)):
+            raise invalid(where, name, f"missing or not a {kind.__name__}: {value!r}")
+    return record
 
 
 def record_key(record: dict) -> tuple:
@@ -177,7 +194,7 @@ def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, 
     scheduler address, or a dask.distributed Client) runs them on that cluster; otherwise
     `workers` local processes (0: one per core)."""
     out.mkdir(parents=True, exist_ok=True)
-    records = load_records(out)
+    records = load_records(out, repair=True)
     done = {record_key(r): r for r in records}
     for trial in trials:
         if trial.key in done and _spec_options(done[trial.key]) != (trial.options, trial.time_limit):

@@ -140,3 +140,27 @@ def test_generated_scenes_are_valid_and_seeded(tmp_path, kind):
     assert scene.target == "target" and len(scene.objects) >= 3
     result = plan(scene, method="fixed_goal")
     assert result.success, result.message  # the stored grasp was planned when the scene was made
+
+
+@pytest.mark.parametrize(
+    ("bad_line", "field"),
+    [("garbage", "record"), ("[1, 2]", "record"), ('{"label": "box_table", "method": "ours"}', "trial")],
+)
+def test_a_report_names_a_bad_trial_line_and_leaves_the_file_as_it_was(tmp_path, bad_line, field):
+    records = synthetic("box_table", "ours", [(True, 0.4, 1.0), (False, 0.0, 2.0)])
+    text = json.dumps(records[0]) + "\n" + bad_line + "\n" + json.dumps(records[1]) + "\n"
+    (tmp_path / TRIALS_FILE).write_text(text)
+    with pytest.raises(vgc.InvalidInputError) as error:
+        write_report(tmp_path)
+    assert error.value.source.endswith(f"{TRIALS_FILE}:2") and error.value.field == field
+    assert (tmp_path / TRIALS_FILE).read_text() == text
+
+
+def test_only_a_sweep_removes_a_line_cut_short(tmp_path):
+    records = synthetic("box_table", "ours", [(True, 0.4, 1.0)])
+    text = json.dumps(records[0]) + "\n" + '{"label": "cut sho'
+    (tmp_path / TRIALS_FILE).write_text(text)
+    assert load_records(tmp_path) == records
+    assert (tmp_path / TRIALS_FILE).read_text() == text  # reading alone changes nothing
+    assert load_records(tmp_path, repair=True) == records
+    assert (tmp_path / TRIALS_FILE).read_text() == json.dumps(records[0]) + "\n"
