@@ -14,6 +14,35 @@ from .scene_io import builtin_scene_names, load_request, load_scene
 from .solvers import SOLVERS, joint_goal, solve
 
 
+def _output_file(path: str | None, flag: str) -> Path | None:
+    """`path` as a file to write, its folder made: checked before any planning, so a bad path
+    fails at once with exit status 2 instead of after the work."""
+    if path is None:
+        return None
+    target = Path(path)
+    if target.is_dir():
+        raise invalid(flag, path, "is a folder, not a file")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise invalid(flag, path, f"cannot make its folder ({error.strerror})") from None
+    if not os.access(target.parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise invalid(flag, path, "not writable")
+    return target
+
+
+def _output_folder(path: str, flag: str) -> Path:
+    """`path` as a folder to write into (made if missing), checked before any work."""
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise invalid(flag, path, "is a file, not a folder")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise invalid(flag, path, f"cannot make the folder ({error.strerror})") from None
+    return target
+
+
 def _scene_info(args) -> int:
     scene = load_scene(args.scene, args.request)
     info = {**scene.to_dict(), **scene.start_report()}
@@ -35,6 +64,7 @@ def _scene_info(args) -> int:
 
 
 def _solve(args) -> int:
+    out = _output_file(args.out, "--out")
     scene = load_scene(args.scene, args.request)
     request = load_request(args.request, scene.robot)
     if request.goal is None:
@@ -42,14 +72,15 @@ def _solve(args) -> int:
     goal = joint_goal(scene, request.goal, args.request)
     result = solve(scene, goal, args.solver, args.seed, args.waypoints, args.time_limit, initial=args.initial)
     record = result.to_json()
-    if args.out:
-        Path(args.out).write_text(json.dumps(record, indent=2))
+    if out:
+        out.write_text(json.dumps(record, indent=2))
     state = "success" if result.success else f"failure ({result.status}: {result.message})"
     print(f"{args.solver} on {scene.name}: {state}, cost {result.cost:.4f}, {result.planning_time_s * 1000:.1f} ms")
     return 0 if result.success else 1
 
 
 def _plan(args) -> int:
+    out, record_path = _output_file(args.out, "--out"), _output_file(args.record, "--record")
     scene = load_scene(args.scene, args.request)
     workers = args.workers or min(os.cpu_count() or 1, 64)
     options = PlannerOptions(time_limit=args.time_limit, batch=args.batch, workers=workers).validate()
@@ -57,16 +88,15 @@ def _plan(args) -> int:
     if args.record:
         from .recording import Recording  # rerun loads only when a recording is asked for
 
-        recording = Recording(args.record, scene)
+        recording = Recording(record_path, scene)
     try:
         result = plan(scene, args.target, args.method, args.seed, options, recording)
     finally:
         if recording is not None:
             recording.close()
     record = result.to_json()
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(record, indent=2))
+    if out:
+        out.write_text(json.dumps(record, indent=2))
     runs = result.details["trajopt_runs"]
     if result.success:
         grasp = result.details["grasp"]
@@ -93,10 +123,11 @@ def _bench(args) -> int:
 
     if args.executor == "dask" and not args.scheduler:
         raise invalid("bench", "scheduler", "--executor dask needs --scheduler ADDRESS")
+    out = _output_folder(args.out, "--out")
     scenes = [scene for spec in args.scenes for scene in scene_set(spec)]
     trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed, _option_values(args.option))
     scheduler = args.scheduler if args.executor == "dask" else None
-    records = run_sweep(trials, Path(args.out), args.workers, scheduler, progress=not args.quiet)
+    records = run_sweep(trials, out, args.workers, scheduler, progress=not args.quiet)
     keys = {t.key for t in trials}
     finished = [r for r in records if (r["label"], r["method"], r["trial"]) in keys]
     successes = sum(bool(r["success"]) for r in finished)
@@ -129,7 +160,7 @@ def _report(args) -> int:
 def _generate(args) -> int:
     from .generate import generate_scenes
 
-    for path in generate_scenes(args.kind, args.count, args.seed, Path(args.out)):
+    for path in generate_scenes(args.kind, args.count, args.seed, _output_folder(args.out, "--out")):
         print(path)
     return 0
 

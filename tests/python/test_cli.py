@@ -52,3 +52,20 @@ def test_plan_errors_exit_2(capsys):
     assert main(["plan", "--scene", "cylinder_2", "--target", "nothing"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "target" in err[0] and "nothing" in err[0]
+
+
+def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    commands = [
+        (["plan", "--scene", "cylinder_2", "--out", str(tmp_path)], "--out"),  # a folder
+        (["plan", "--scene", "cylinder_2", "--record", str(tmp_path)], "--record"),
+        (["plan", "--scene", "cylinder_2", "--out", str(a_file / "result.json")], "--out"),  # under a file
+        (["scenes", "generate", "--kind", "table", "--count", "1", "--out", str(a_file)], "--out"),
+        (["bench", "--scenes", "cylinder_2", "--trials", "1", "--out", str(a_file)], "--out"),
+    ]
+    for command, flag in commands:
+        assert main(command) == 2, command
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"vgc: error: {flag}: "), err
+    assert a_file.read_text() == "" and list(tmp_path.iterdir()) == [a_file]
