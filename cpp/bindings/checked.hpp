@@ -166,7 +166,9 @@ std::string expected(bool plural = false) {
     return noun("list of " + expected<typename U::value_type>(true),
                 "lists of " + expected<typename U::value_type>(true));
   } else if constexpr (py::detail::is_template_base_of<std::map, U>::value) {
-    return noun("dict", "dicts");
+    const std::string entries =
+        " from " + expected<typename U::key_type>(true) + " to " + expected<typename U::mapped_type>(true);
+    return noun("dict" + entries, "dicts" + entries);
   } else if constexpr (py::detail::is_template_base_of<std::shared_ptr, U>::value) {
     return expected<typename U::element_type>(plural);
   } else {

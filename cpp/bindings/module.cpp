@@ -36,6 +36,7 @@ PYBIND11_MODULE(_core, core) {
   m.doc() = "vgc C++ core: robot model, kinematics, collision";
   m.attr("kMaxExtent") = kMaxExtent;
   m.attr("kMaxLinks") = RobotModel::kMaxLinks;
+  m.attr("kMaxTrajOptWaypoints") = kMaxTrajOptWaypoints;
 
   // vgc.errors.InvalidInputError carries source and field; raise it for vgc::InvalidInput.
   py::register_exception_translator([](std::exception_ptr pointer) {

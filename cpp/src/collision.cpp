@@ -427,7 +427,10 @@ bool CollisionModel::inCollision(const Eigen::VectorXd& q) const {
 
 std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorXd& q, double cutoff,
                                                             bool with_gradients) const {
-  if (!std::isfinite(cutoff)) throw InvalidInput("signedDistances", "cutoff", "must be finite");
+  // Negative cutoffs would read as penetrations where there are none (minimumDistance's default).
+  if (!(std::isfinite(cutoff) && cutoff >= 0.0)) {
+    throw InvalidInput("signedDistances", "cutoff", "must be finite and not negative");
+  }
   const auto poses = linkPoses(*robot_, q);
   const auto placed = impl_->place(poses);
   std::vector<SignedDistance> distances;
@@ -501,7 +504,9 @@ std::vector<std::vector<SignedDistance>> CollisionModel::signedDistancesBatch(co
                                                                               double cutoff,
                                                                               bool with_gradients) const {
   robot_->checkConfigurations(trajectory, "signedDistancesBatch");
-  if (!std::isfinite(cutoff)) throw InvalidInput("signedDistancesBatch", "cutoff", "must be finite");
+  if (!(std::isfinite(cutoff) && cutoff >= 0.0)) {
+    throw InvalidInput("signedDistancesBatch", "cutoff", "must be finite and not negative");
+  }
   std::vector<std::vector<SignedDistance>> result(trajectory.rows());
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
     result[row] = signedDistances(trajectory.row(row).transpose(), cutoff, with_gradients);

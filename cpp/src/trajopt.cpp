@@ -244,15 +244,28 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     if (goal.joints.size() != m || !goal.joints.allFinite()) {
       throw InvalidInput("solveTrajOpt", "goal", "joint goal needs " + std::to_string(m) + " finite values");
     }
-    Eigen::VectorXd full = start;
-    for (int j = 0; j < m; ++j) full[joints[j]] = goal.joints[j];
-    if (!robot.withinLimits(full, 1e-9)) throw InvalidInput("solveTrajOpt", "goal", "outside the joint limits");
+    for (int j = 0; j < m; ++j) {
+      const Joint& joint = robot.joints()[joints[j]];
+      if (!(goal.joints[j] >= joint.lower - 1e-9 && goal.joints[j] <= joint.upper + 1e-9)) {
+        throw InvalidInput("solveTrajOpt", "goal", "outside the joint limits (" + joint.name + ")");
+      }
+    }
   } else {
     robot.checkLink(goal.link, "solveTrajOpt", "goal.link");
     validatePose(goal.pose, "solveTrajOpt", "goal.pose");
   }
 
   TrajOptResult result;
+  // The start is the first waypoint and stays fixed: outside its limits no trajectory can be valid.
+  for (int i = 0; i < robot.dof(); ++i) {
+    const Joint& joint = robot.joints()[i];
+    if (!(start[i] >= joint.lower - 1e-9 && start[i] <= joint.upper + 1e-9)) {
+      result.status = "invalid_start";
+      result.message = "the start configuration is outside the joint limits (" + joint.name + ")";
+      result.solve_time = elapsed();
+      return result;
+    }
+  }
   // A start or joint goal in collision cannot be fixed by optimising the waypoints between them.
   std::vector<std::pair<std::string, Eigen::VectorXd>> ends = {{"start", start}};
   if (goal.kind == TrajOptGoal::Kind::Joints) {

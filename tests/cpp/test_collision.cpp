@@ -221,6 +221,12 @@ TEST(CollisionModel, RejectsDuplicateIdsAndBadShapes) {
   const CollisionModel model(test::slider(), {a});
   EXPECT_THROW(model.inCollision(Eigen::VectorXd::Zero(3)), InvalidInput);
   EXPECT_THROW(model.objectIndex("nope"), InvalidInput);
+  // A negative cutoff would report a penetration for a configuration that is free.
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(1);
+  EXPECT_THROW(model.minimumDistance(q, -1.0), InvalidInput);
+  EXPECT_THROW(model.signedDistances(q, -0.5), InvalidInput);
+  EXPECT_THROW(model.signedDistancesBatch(Eigen::MatrixXd::Zero(2, 1), -0.5), InvalidInput);
+  EXPECT_NO_THROW(model.minimumDistance(q, 0.0));
 }
 
 TEST(CollisionModel, RejectsPosesThatAreNotRigidOrFar) {

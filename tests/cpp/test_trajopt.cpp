@@ -244,6 +244,24 @@ TEST(TrajOpt, RejectsBadInput) {
   EXPECT_THROW(solveTrajOpt(model, {0}, start, goal, Eigen::MatrixXd::Zero(3, 1), 1e-3, 10), InvalidInput);
 }
 
+TEST(TrajOpt, StartOutsideTheLimitsFailsBeforeOptimising) {
+  // The start is the fixed first waypoint: no trajectory from beyond a limit can be valid.
+  const auto robot = test::fetch();
+  const CollisionModel model(robot, {});
+  const auto& joints = robot->group("arm");
+  Eigen::VectorXd start = robot->namedConfiguration("ready");
+  const int torso = robot->jointIndex("torso_lift_joint");  // not in the group: held, yet checked
+  start[torso] = robot->joints()[torso].upper + 0.05;
+  Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+  goal[0] += 0.3;
+  const TrajOptResult result =
+      solveTrajOpt(model, joints, start, TrajOptGoal::jointGoal(goal), Eigen::MatrixXd(), 1e-3, 10);
+  EXPECT_FALSE(result.success);
+  EXPECT_EQ(result.status, "invalid_start");
+  EXPECT_EQ(result.iterations, 0);
+  EXPECT_NE(result.message.find("torso_lift_joint"), std::string::npos) << result.message;
+}
+
 TEST(TrajOpt, PoseGoalInsideAnObstacleFailsBeforeOptimising) {
   // The gripper's pose is the goal itself, so a goal that puts it inside the block is ruled out
   // without a single SQP step, whatever the arm could do.

@@ -729,7 +729,8 @@ def test_link_pose_jacobian_and_chain(q, link, point):
 @examples(250)
 @given(q=configurations(), cutoff=CUTOFFS, gradients=st.booleans())
 def test_collision_queries(q, cutoff, gradients):
-    valid_q, finite_cutoff = vector_of(q, FETCH.dof), type(cutoff) is float and math.isfinite(cutoff)
+    # A cutoff is a distance: finite and not negative (a negative one would read as a penetration).
+    valid_q, finite_cutoff = vector_of(q, FETCH.dof), type(cutoff) is float and math.isfinite(cutoff) and cutoff >= 0
     same_as_float_copy("inCollision", MODEL.inCollision, q, valid=valid_q)
     same_as_float_copy(
         "signedDistances", lambda v: MODEL.signedDistances(v, cutoff, gradients), q, valid=valid_q and finite_cutoff

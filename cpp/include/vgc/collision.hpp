@@ -62,7 +62,7 @@ class CollisionModel {
 
   /// @brief True when any robot primitive touches an obstacle or a non-allowed robot primitive.
   bool inCollision(const Eigen::VectorXd& q) const;
-  /// @brief All robot/obstacle and non-allowed self pairs closer than `cutoff` (m), with gradients.
+  /// @brief All robot/obstacle and non-allowed self pairs closer than `cutoff` (m, >= 0), with gradients.
   std::vector<SignedDistance> signedDistances(const Eigen::VectorXd& q, double cutoff,
                                               bool with_gradients = true) const;
   /// @brief The smallest signed distance over all pairs, or `cutoff` when none is closer.
