@@ -1,7 +1,9 @@
 """Typed reads from parsed YAML/JSON that name the offending field in every error."""
 
 import math
+import os
 import reprlib
+from pathlib import Path
 
 import numpy as np
 
@@ -112,3 +114,41 @@ class Fields:
         if abs(norm - 1.0) > 1e-3:
             raise self.error(field, f"quaternion x y z w must have unit length, got norm {norm:.6g}")
         return q / norm
+
+
+def as_path(value, source: str, field: str) -> Path:
+    """`value` as a file system path; InvalidInputError naming `field` for anything else."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise invalid(source, field, f"expected a path (str or os.PathLike), got {type(value).__name__}")
+    return Path(value)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def _fits(value, kind) -> bool:
+    """Whether `value` is of an options field's annotated type (finite where a number)."""
+    if kind is float:
+        return _is_number(value) and math.isfinite(value)
+    if kind is int:
+        return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if kind is bool:
+        return isinstance(value, (bool, np.bool_))
+    if kind == float | None:
+        return value is None or _fits(value, float)
+    if kind == tuple[float, float]:
+        return isinstance(value, (tuple, list)) and len(value) == 2 and all(_fits(v, float) for v in value)
+    return isinstance(value, kind)
+
+
+def check_field_types(options, source: str) -> None:
+    """Raises InvalidInputError naming the first field of the dataclass `options` whose value is not
+    of its annotated type: a bool is no number, and a string no bool."""
+    import dataclasses
+
+    for spec in dataclasses.fields(options):
+        value = getattr(options, spec.name)
+        if not _fits(value, spec.type):
+            name = spec.type.__name__ if isinstance(spec.type, type) else str(spec.type)
+            raise invalid(source, spec.name, f"expected {name}, got {brief(value)}")

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from ._fields import check_field_types
 from .errors import invalid
 from .scene import Scene, SceneObject, quaternion_from_rotation
 
@@ -79,6 +80,22 @@ class GraspOptions:
     theta_range: tuple[float, float] = (0.0, np.pi / 2)  # Approach angles from horizontal.
     alpha_range: float = np.pi / 2  # Round objects: largest approach azimuth either side of facing the robot.
 
+    def validate(self) -> "GraspOptions":
+        """Raises InvalidInputError naming the first field of the wrong type or out of range (the
+        bounds that depend on the gripper are checked by GraspSampler)."""
+        check_field_types(self, "GraspOptions")
+        low, high = self.theta_range
+        checks = {
+            "clearance": 0 <= self.clearance <= 1,
+            "depth": self.depth is None or 0 < self.depth <= 1,
+            "theta_range": 0 <= low <= high <= np.pi / 2,
+            "alpha_range": 0 <= self.alpha_range <= np.pi,
+        }
+        for name, ok in checks.items():
+            if not ok:
+                raise invalid("GraspOptions", name, f"out of range: {getattr(self, name)!r}")
+        return self
+
 
 @dataclass(frozen=True)
 class Grasp:
@@ -133,14 +150,14 @@ class GraspSampler:
         self.scene, self.gripper, self.options = scene, gripper, options
         self.object: SceneObject = scene.object(target)
         self.target = target
-        self.depth = gripper.palm_depth - options.clearance if options.depth is None else options.depth
-        if not self.depth > 0:
-            raise invalid("GraspOptions", "depth", "the centre point must lie inside the object")
-        low, high = options.theta_range
-        if not 0 <= low <= high <= np.pi / 2:
-            raise invalid("GraspOptions", "theta_range", "needs 0 <= low <= high <= pi/2")
-        if not 0 <= options.alpha_range <= np.pi:
-            raise invalid("GraspOptions", "alpha_range", "needs 0 <= alpha_range <= pi")
+        options.validate()
+        # The palm stays `clearance` off the object: the centre point is at most that deep inside.
+        deepest = gripper.palm_depth - options.clearance
+        self.depth = deepest if options.depth is None else options.depth
+        if not 0 < self.depth <= deepest + 1e-12:
+            raise invalid(
+                "GraspOptions", "depth", f"{self.depth} m: the palm allows a centre point 0 to {deepest:.4f} m deep"
+            )
         self.faces = [face for face in FACES if self._fits(face)] if self.object.type == "box" else ["round"]
         if not self.faces or (self.object.type != "box" and not self._fits("round")):
             raise invalid(

@@ -5,6 +5,7 @@ from importlib import resources
 from pathlib import Path
 
 from . import _core
+from ._fields import as_path
 from .errors import invalid
 
 RobotModel = _core.RobotModel
@@ -21,7 +22,7 @@ def load_fetch() -> RobotModel:
 def load_robot(urdf_path, srdf_path=None) -> RobotModel:
     """A robot from a URDF file and an optional SRDF file (groups, named states, allowed collisions)."""
     for path, field in ((urdf_path, "urdf"), (srdf_path, "srdf")):
-        if path is not None and not Path(path).is_file():
+        if path is not None and not as_path(path, "load_robot", f"{field}_path").is_file():
             raise invalid(path, field, "no such file")
     return RobotModel.fromFiles(str(urdf_path), "" if srdf_path is None else str(srdf_path))
 

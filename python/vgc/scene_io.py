@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ._fields import Fields, brief
+from ._fields import Fields, as_path, brief
 from .errors import invalid
 from .grasps import GraspSampler, scene_gripper
 from .robot import RobotModel, load_robot, robot_by_name
@@ -55,7 +55,9 @@ def read_yaml(path) -> object:
 def load_scene(scene, request=None) -> Scene:
     """A scene from a vgc scene file, a MoveIt PlanningScene YAML or a built-in name; a request
     (MotionPlanRequest YAML) sets the start state and planning group."""
-    path = Path(scene)
+    path = as_path(scene, "load_scene", "scene")
+    if request is not None:
+        as_path(request, "load_scene", "request")
     if not path.is_file() and str(scene) in builtin_scene_names():
         path = SCENES_DIR / f"{scene}.yaml"
     data = read_yaml(path)
@@ -84,6 +86,9 @@ def apply_request(scene: Scene, request: PlanRequest) -> Scene:
 
 def load_request(path, robot: RobotModel) -> PlanRequest:
     """A MoveIt MotionPlanRequest YAML: start_state.joint_state, goal_constraints[0].joint_constraints, group_name."""
+    as_path(path, "load_request", "path")
+    if not isinstance(robot, RobotModel):
+        raise invalid("load_request", "robot", f"expected a RobotModel, got {type(robot).__name__}")
     fields = Fields(path)
     data = fields.mapping(read_yaml(path), "document")
     start: dict[str, float] = {}
@@ -93,8 +98,13 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
         start = _joint_state(joint_state, fields, "start_state.joint_state")
     goal = None
     constraints = fields.get(data, "goal_constraints", "", default=[], kind=list)
+    if len(constraints) > 1:
+        raise fields.error("goal_constraints", f"{len(constraints)} goal constraint sets; vgc plans to exactly one")
     if constraints:
         first = fields.mapping(constraints[0], "goal_constraints[0]")
+        for kind in ("position_constraints", "orientation_constraints", "visibility_constraints"):
+            if first.get(kind):
+                raise fields.error(f"goal_constraints[0].{kind}", "not supported: a goal is joint constraints")
         joints = fields.get(first, "joint_constraints", "goal_constraints[0]", default=[], kind=list)
         goal = {}
         for i, constraint in enumerate(joints):

@@ -46,6 +46,7 @@ class PlanResult:
             "message": self.message,
             "joint_names": scene.joint_names,
             "trajectory": np.asarray(self.trajectory, dtype=float).tolist(),
+            "waypoints": int(len(self.trajectory)),
             "fixed_joints": fixed,
             "obstacles": [o.to_dict() for o in scene.objects],
             **self.details,
@@ -53,14 +54,26 @@ class PlanResult:
 
 
 def joint_goal(scene: Scene, goal: dict[str, float], source: str = "goal") -> np.ndarray:
-    """A goal given as {joint: value}, in the scene's group order; every group joint is required."""
+    """A goal given as {joint: value}, in the scene's group order; every group joint is required,
+    within its limits. A joint outside the group stays as it starts, so a goal may name one only
+    at its start value."""
     missing = [name for name in scene.joint_names if name not in goal]
     if missing:
         raise invalid(source, "goal", f"no value for group joint(s) {', '.join(missing)}")
-    values = np.array([goal[name] for name in scene.joint_names], dtype=float)
-    if not np.all(np.isfinite(values)):
-        raise invalid(source, "goal", "values must be finite")
-    return values
+    movable = {joint.name: i for i, joint in enumerate(scene.robot.joints)}
+    for name, value in goal.items():
+        if not np.isfinite(value):
+            raise invalid(source, f"goal.{name}", f"must be finite, got {value}")
+        if name in scene.joint_names:
+            joint = scene.robot.joints[movable[name]]
+            if not joint.lower - 1e-9 <= value <= joint.upper + 1e-9:
+                raise invalid(source, f"goal.{name}", f"{value} is outside the limits [{joint.lower}, {joint.upper}]")
+        elif name not in movable or abs(value - scene.start[movable[name]]) > 1e-9:
+            held = f"starts at {scene.start[movable[name]]}" if name in movable else "is not movable"
+            raise invalid(
+                source, f"goal.{name}", f"not in planning group '{scene.group}', which is planned alone; it {held}"
+            )
+    return np.array([goal[name] for name in scene.joint_names], dtype=float)
 
 
 def solve(
@@ -84,13 +97,19 @@ def solve(
         raise invalid("solve", "solver", f"unknown solver '{solver}' (one of {', '.join(SOLVERS)})")
     if initial not in ("straight", "rrt_connect"):
         raise invalid("solve", "initial", f"unknown initial trajectory '{initial}'")
-    if not isinstance(waypoints, int) or waypoints < 3:
+    if isinstance(waypoints, bool) or not isinstance(waypoints, int) or waypoints < 3:
         raise invalid("solve", "waypoints", "must be an integer of at least 3")
-    if not np.isfinite(time_limit) or time_limit <= 0:
-        raise invalid("solve", "time_limit", "must be a positive number of seconds")
-    if not isinstance(seed, int) or not 0 <= seed < 2**32:
+    if not isinstance(scene, Scene):
+        raise invalid("solve", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
+    for name, value in (("time_limit", time_limit), ("tolerance", tolerance)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1e6:
+            raise invalid("solve", name, f"must be a positive number (at most 1e6), got {value!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise invalid("solve", "seed", "must be an integer in [0, 2**32)")
-    goal = np.asarray(goal, dtype=float)
+    try:
+        goal = np.asarray(goal, dtype=float)
+    except (TypeError, ValueError):
+        raise invalid("solve", "goal", "must be numbers, one per group joint") from None
     if goal.shape != (len(scene.joint_names),):
         raise invalid("solve", "goal", f"expected {len(scene.joint_names)} values, got shape {goal.shape}")
     joints = list(scene.robot.group(scene.group))
@@ -112,7 +131,6 @@ def solve(
                 seed,
                 rrt.status,
                 message,
-                {"waypoints": int(len(rrt.trajectory))},
             )
         if not rrt.success:
             return PlanResult(
@@ -136,7 +154,6 @@ def solve(
         model, joints, scene.start, _core.TrajOptGoal.jointGoal(goal), initial_trajectory, tolerance, waypoints, options
     )
     details = {
-        "waypoints": waypoints,
         "iterations": result.iterations,
         "solves": result.solves,
         "constraint_violation": result.constraint_violation,

@@ -6,6 +6,7 @@ import time
 import numpy as np
 import pytest
 import vgc
+import yaml
 from vgc import _core
 from vgc.cli import main
 from vgc.scene_io import load_request
@@ -92,6 +93,7 @@ def test_cli_writes_the_result_contract(shared, tmp_path, capsys):
     ):
         assert key in record, key
     assert record["seed"] == 5 and record["method"] == "rrt_connect"
+    assert record["waypoints"] == len(record["trajectory"]) > 0
     assert len(record["trajectory"][0]) == len(record["joint_names"]) == 8
     assert set(record["fixed_joints"]) == set()  # arm_with_torso moves every joint of the model
     obstacle = record["obstacles"][0]
@@ -108,6 +110,48 @@ def test_bad_solver_arguments(shared):
         solve(scene, goal, waypoints=2)
     with pytest.raises(vgc.InvalidInputError, match="goal"):
         joint_goal(scene, {"torso_lift_joint": 0.1})
+
+
+def test_a_goal_in_collision_fails_before_any_waypoint(shared):
+    scene, goal, _ = problem(shared)
+    joints = list(scene.robot.group(scene.group))
+    limits = np.array([(j.lower, j.upper) for j in scene.robot.joints])[joints].clip(-np.pi, np.pi)
+    rng = np.random.default_rng(0)
+    full = scene.start.copy()
+    while True:
+        full[joints] = rng.uniform(limits[:, 0], limits[:, 1])
+        if scene.collision_model.inCollision(full):
+            break
+    result = solve(scene, full[joints], "trajopt", waypoints=12)
+    assert not result.success and result.status == "invalid_goal" and "collision" in result.message
+    record = result.to_json()
+    assert record["trajectory"] == [] and record["waypoints"] == 0
+
+
+def test_a_goal_the_group_cannot_reach_names_its_joint(shared, tmp_path):
+    """The group `arm` leaves the torso where it starts: a goal elsewhere for it is refused, not
+    dropped (it would be reported reached); a group joint's goal must lie within its limits."""
+    _, _, folder = problem(shared)
+    request = yaml.safe_load((folder / "request0002.yaml").read_text())
+    request["group_name"] = "arm"
+    path = tmp_path / "request.yaml"
+    path.write_text(yaml.safe_dump(request))
+    scene = vgc.load_scene(folder / "scene0002.yaml", path)
+    goal = load_request(path, scene.robot).goal
+    torso = scene.start[[j.name for j in scene.robot.joints].index("torso_lift_joint")]
+    assert goal["torso_lift_joint"] != torso
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        joint_goal(scene, goal, str(path))
+    assert caught.value.field == "goal.torso_lift_joint" and "arm" in str(caught.value)
+    assert len(joint_goal(scene, {**goal, "torso_lift_joint": torso})) == 7
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        joint_goal(scene, {**goal, "torso_lift_joint": torso, "elbow_flex_joint": 3.0})
+    assert caught.value.field == "goal.elbow_flex_joint" and "limits" in str(caught.value)
+    request["goal_constraints"] *= 2
+    path.write_text(yaml.safe_dump(request))
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        load_request(path, scene.robot)
+    assert caught.value.field == "goal_constraints"
 
 
 def test_resample_keeps_the_ends_and_spacing():
