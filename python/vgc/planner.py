@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import _core
+from ._fields import check_field_types
 from .errors import invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
 from .scene import Scene
@@ -51,32 +52,34 @@ class PlannerOptions:
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
     refine_loose: bool = True  # Ours: with no candidate after MaxIters, refine the successes found at mu > mu_max.
+    stop_final_runs_early: bool = True  # Ours: once nothing more can be committed, outer runs stop within mu_max.
 
     def validate(self) -> "PlannerOptions":
+        check_field_types(self, "PlannerOptions")
+        self.grasp.validate()
         checks = {
-            "mu_max": self.mu_max > 0,
-            "mu0_factor": self.mu0_factor >= 1,
+            "mu_max": 0 < self.mu_max <= 1,
+            "mu0_factor": 1 <= self.mu0_factor <= 1e6,
             "mu_decay": 0 < self.mu_decay < 1,
-            "max_iterations": isinstance(self.max_iterations, int) and self.max_iterations >= 1,
-            "waypoints": isinstance(self.waypoints, int) and self.waypoints >= 4,
+            "max_iterations": 1 <= self.max_iterations <= 10**6,
+            "waypoints": 4 <= self.waypoints <= _core.kMaxTrajOptWaypoints,
             "commit_fraction": 0 < self.commit_fraction < 1,
             "max_committed": 0 <= self.max_committed < 1,
-            "multi_grasps": isinstance(self.multi_grasps, int) and self.multi_grasps >= 1,
-            "time_limit": self.time_limit > 0,
-            "safety_distance": self.safety_distance >= 0,
-            "rrt_time_limit": self.rrt_time_limit > 0,
-            "rrt_max_samples": isinstance(self.rrt_max_samples, int) and 1 <= self.rrt_max_samples <= 10**8,
-            "trajopt_iterations": isinstance(self.trajopt_iterations, int) and self.trajopt_iterations >= 1,
-            "batch": isinstance(self.batch, int) and self.batch >= 1,
-            "workers": isinstance(self.workers, int) and 1 <= self.workers <= 64,
-            "grasp_draws": isinstance(self.grasp_draws, int) and 1 <= self.grasp_draws <= 1000,
+            "multi_grasps": 1 <= self.multi_grasps <= 10**6,
+            "time_limit": 0 < self.time_limit <= 1e6,
+            "safety_distance": 0 <= self.safety_distance <= 1,
+            "rrt_time_limit": 0 < self.rrt_time_limit <= 1e6,
+            "rrt_max_samples": 1 <= self.rrt_max_samples <= 10**8,
+            "trajopt_iterations": 1 <= self.trajopt_iterations <= 10**6,
+            "batch": 1 <= self.batch <= 10**6,
+            "workers": 1 <= self.workers <= 64,
+            "grasp_draws": 1 <= self.grasp_draws <= 1000,
             "initialisation": self.initialisation in INITIALISATIONS,
-            "rrt_fallback": isinstance(self.rrt_fallback, int) and self.rrt_fallback >= 0,
+            "rrt_fallback": 0 <= self.rrt_fallback <= 10**6,
         }
         for name, ok in checks.items():
-            value = getattr(self, name)
-            if not ok or (isinstance(value, float) and not np.isfinite(value)):
-                raise invalid("PlannerOptions", name, f"out of range: {value!r}")
+            if not ok:
+                raise invalid("PlannerOptions", name, f"out of range: {getattr(self, name)!r}")
         return self
 
 
@@ -91,6 +94,7 @@ class _Run:
     waypoints: int
     rrt_seed: int | None = None  # Without `initial`: start from an RRT-Connect path seeded so (None: straight)
     redrawable: bool = False  # a grasp the sampler can replace: rejected when every IK solution collides
+    polish: bool = True  # False: stop once every violation is within the tolerance
 
 
 @dataclass(frozen=True)
@@ -135,7 +139,8 @@ class _Solver:
         options.object_safety_distance = {self.target_index: 0.5 * self.clearance}
         options.max_iterations = self.options.trajopt_iterations
         options.time_limit = max(deadline - time.time(), 1e-3)
-        options.stop_at_tolerance = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
+        relaxed = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
+        options.stop_at_tolerance = relaxed or not run.polish
         options.require_free_ik = run.redrawable
         goal = _core.TrajOptGoal.poseGoal(self.link, run.pose)
         initial = np.zeros((0, 0)) if initial is None else initial
@@ -291,12 +296,16 @@ def plan(
 
     `recording` (a vgc.recording.Recording) receives every grasp, TrajOpt run and commitment step.
     """
+    if not isinstance(scene, Scene):
+        raise invalid("plan", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
+    if options is not None and not isinstance(options, PlannerOptions):
+        raise invalid("plan", "options", f"expected PlannerOptions (planner_options), got {type(options).__name__}")
     options = (options or PlannerOptions()).validate()
     if method not in METHODS:
         raise invalid("plan", "method", f"unknown method '{method}' (one of {', '.join(METHODS)})")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise invalid("plan", "seed", "must be an integer in [0, 2**32)")
-    target = target or scene.target
+    target = scene.target if target is None else target
     if target is None:
         raise invalid(scene.source or scene.name, "target", "the scene names no target; pass one")
     started = time.perf_counter()
@@ -362,7 +371,14 @@ def _sample(query: _Query, iteration: int, start_group: np.ndarray) -> Grasp:
 
 
 def _sampled_runs(
-    query: _Query, iterations, start_group: np.ndarray, tolerance: float, waypoints: int, rrt: bool, **state
+    query: _Query,
+    iterations,
+    start_group: np.ndarray,
+    tolerance: float,
+    waypoints: int,
+    rrt: bool,
+    polish: bool = True,
+    **state,
 ):
     """(grasp, outcome) per iteration: TrajOpt from `start_group` to a random grasp (from an
     RRT-Connect path to it where `rrt`, else from the straight line). A grasp that
@@ -374,7 +390,8 @@ def _sampled_runs(
         grasps = [_sample(query, iteration, start_group) for iteration in pending]
         redrawable = draw + 1 < query.options.grasp_draws
         runs = [
-            _Run(start_group, g.pose, None, tolerance, waypoints, _rrt_seed(query, rrt), redrawable) for g in grasps
+            _Run(start_group, g.pose, None, tolerance, waypoints, _rrt_seed(query, rrt), redrawable, polish)
+            for g in grasps
         ]
         outcomes = query.trajopt(runs)
         redraw = []
@@ -419,6 +436,10 @@ def _fixed_goal(query: _Query):
     spec = query.scene.fixed_grasp
     if spec is None:
         raise invalid(query.scene.source or query.scene.name, "fixed_grasp", "the scene has no hand-chosen grasp")
+    if query.target != query.scene.target:
+        raise invalid(
+            "plan", "target", f"Fixed Goal's hand-chosen grasp is of '{query.scene.target}', not '{query.target}'"
+        )
     start = query.scene.start[query.joints]
     grasp = query.facing(start, query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
     if query.recording is not None:
@@ -485,8 +506,9 @@ def _ours(query: _Query):
 
     Beyond the paper: once `rrt_fallback` outer runs that optimised have failed in a row, every
     later run towards a sampled grasp starts from an RRT-Connect path instead of a straight line;
-    and with `refine_loose`, a query that ends without a candidate refines the successes it found
-    at mu > mu_max.
+    with `refine_loose`, a query that ends without a candidate refines the successes it found at
+    mu > mu_max; and with `stop_final_runs_early`, once nothing more can be committed, an outer run
+    stops within mu_max and leaves the polish to its refinement.
     """
     options = query.options
     rrt = _always_rrt(query)
@@ -503,8 +525,12 @@ def _ours(query: _Query):
         state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
         iterations = range(first, min(first + options.batch, options.max_iterations))
         refine = []
+        # After the last commitment an outer run's trajectory is only its refinement's start, and
+        # the refinement polishes it: polishing it twice lengthens the chain of outer runs.
+        final = mu <= options.mu_max * (1 + 1e-9) and min(limit - (len(committed) - 1), horizon - 3) <= 0
+        polish = not (final and options.stop_final_runs_early)
         for iteration, (grasp, result) in zip(
-            iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, rrt, **state), strict=True
+            iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, rrt, polish, **state), strict=True
         ):
             successes += int(result.success)
             if result.status not in REJECTED_GRASP:
@@ -587,6 +613,8 @@ def _best_or_failure(query: _Query, best):
 def planner_options(**overrides) -> PlannerOptions:
     """PlannerOptions with some fields replaced (grasp options by a dict under 'grasp')."""
     grasp = overrides.pop("grasp", None)
+    if grasp is not None and not isinstance(grasp, dict):
+        raise invalid("PlannerOptions", "grasp", f"expected a dict of GraspOptions fields, got {type(grasp).__name__}")
     for name in overrides:
         if name not in PlannerOptions.__dataclass_fields__:
             raise invalid("PlannerOptions", name, "no such option")

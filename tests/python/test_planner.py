@@ -200,6 +200,12 @@ def test_a_start_in_collision_fails_at_once():
     assert "collision" in result.message and result.planning_time_s < 0.5
 
 
+def grasp_options(**changes) -> PlannerOptions:
+    """PlannerOptions with GraspOptions fields changed, not validated (plan validates)."""
+    defaults = PlannerOptions()
+    return dataclasses.replace(defaults, grasp=dataclasses.replace(defaults.grasp, **changes))
+
+
 def test_bad_input_is_named():
     scene = vgc.load_scene("cylinder_1")
     cases = [
@@ -214,17 +220,39 @@ def test_bad_input_is_named():
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_fallback=-1)), "rrt_fallback"),
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=0)), "rrt_max_samples"),
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=2.5)), "rrt_max_samples"),
+        # A bool is no number, a string no bool, and a field of the wrong type never reaches the core.
+        (dict(options=dataclasses.replace(PlannerOptions(), max_iterations=True)), "max_iterations"),
+        (dict(options=dataclasses.replace(PlannerOptions(), mu_max=True)), "mu_max"),
+        (dict(options=dataclasses.replace(PlannerOptions(), refine_from_start="no")), "refine_from_start"),
+        (dict(options=dataclasses.replace(PlannerOptions(), relaxed_stop=None)), "relaxed_stop"),
+        (dict(options=dataclasses.replace(PlannerOptions(), time_limit="3")), "time_limit"),
+        (dict(options=dataclasses.replace(PlannerOptions(), grasp=None)), "grasp"),
+        (dict(options=dataclasses.replace(PlannerOptions(), safety_distance=5.0)), "safety_distance"),
+        (dict(options=dataclasses.replace(PlannerOptions(), waypoints=10**7)), "waypoints"),
+        (dict(options=dataclasses.replace(PlannerOptions(), time_limit=1e300)), "time_limit"),
+        (dict(options=grasp_options(clearance=-0.5)), "clearance"),
+        (dict(options=grasp_options(clearance=float("nan"))), "clearance"),
+        (dict(options=grasp_options(depth=0.2)), "depth"),  # deeper than the palm allows
+        (dict(options=grasp_options(theta_range=(0.0,))), "theta_range"),
+        (dict(options={"time_limit": 3.0}), "options"),
     ]
     for kwargs, field in cases:
         with pytest.raises(vgc.InvalidInputError) as error:
             plan(scene, **kwargs)
         assert error.value.field == field, kwargs
     with pytest.raises(vgc.InvalidInputError) as error:
+        plan("cylinder_1")
+    assert error.value.field == "scene"
+    with pytest.raises(vgc.InvalidInputError) as error:
         plan(dataclasses.replace(scene, target=None))
     assert error.value.field == "target"
     with pytest.raises(vgc.InvalidInputError) as error:
         plan(dataclasses.replace(scene, fixed_grasp=None), method="fixed_goal")
     assert error.value.field == "fixed_grasp"
+    other = next(o.id for o in scene.objects if o.id != scene.target and o.type == "cylinder")
+    with pytest.raises(vgc.InvalidInputError) as error:
+        plan(scene, target=other, method="fixed_goal")  # the scene's grasp is of another object
+    assert error.value.field == "target" and other in str(error.value)
 
 
 def test_rrt_connect_initialisation_gives_valid_seeded_plans(shared):
@@ -283,6 +311,34 @@ def test_a_query_without_candidates_refines_its_loose_successes(shared):
     assert [(r["iteration"], r["initial"]) for r in refined] == [(0, "given"), (1, "given"), (1, "straight")]
     assert result.cost == pytest.approx(min(r["cost"] for r in refined if r["success"]))
     assert all(r["constraint_violation"] <= result.details["options"]["mu_max"] for r in refined if r["success"])
+
+
+def test_outer_runs_after_the_last_commitment_stop_within_mu(shared):
+    """Once the committed waypoints are at their bound and mu = mu_max, an outer run only seeds its
+    refinement: by default it stops at the first SQP iteration within mu. Up to then the two loops
+    are the same, and later they draw the same grasps (nothing committed changes), so each of those
+    runs is a prefix of its polished twin."""
+    scene = vgc.load_scene("cylinder_2")
+    polished = plan(scene, method="ours", seed=1, options=planner_options(stop_final_runs_early=False))
+    early = plan(scene, method="ours", seed=1)
+    assert early.success and polished.success
+    assert_valid(early, shared)
+    options = early.details["options"]
+    bound = int(np.floor(options["max_committed"] * options["waypoints"]))
+
+    def outer(result):
+        return [r for r in result.details["iterations"] if r["kind"] == "outer"]
+
+    pairs = list(zip(outer(polished), outer(early), strict=True))
+    assert all(p["grasp"] == e["grasp"] for p, e in pairs)
+    final = [(p, e) for p, e in pairs if e["committed"] == bound and e["mu"] <= options["mu_max"] * (1 + 1e-9)]
+    assert final and len(final) < len(pairs)
+    for p, e in pairs:
+        if (p, e) in final:
+            assert e["sqp_iterations"] <= p["sqp_iterations"]
+        else:
+            assert e["sqp_iterations"] == p["sqp_iterations"] and e["cost"] == p["cost"]
+    assert sum(e["sqp_iterations"] for _, e in final) < sum(p["sqp_iterations"] for p, _ in final)
 
 
 def test_a_plan_is_recorded_step_by_step(tmp_path):
