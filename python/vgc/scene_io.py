@@ -91,6 +91,10 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
         raise invalid("load_request", "robot", f"expected a RobotModel, got {type(robot).__name__}")
     fields = Fields(path)
     data = fields.mapping(read_yaml(path), "document")
+    scene_keys = sorted({"vgc_scene", "world", "robot_state"} & set(data))
+    if scene_keys or not {"start_state", "goal_constraints", "group_name"} & set(data):
+        found = f"has the scene key '{scene_keys[0]}'" if scene_keys else "has none of its keys"
+        raise fields.error("document", f"not a MotionPlanRequest (start_state, goal_constraints, group_name): {found}")
     start: dict[str, float] = {}
     start_state = fields.get(data, "start_state", "", default={}, kind=dict)
     joint_state = fields.get(start_state, "joint_state", "start_state", default={}, kind=dict)
@@ -280,6 +284,8 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
     robot_name = fields.get(data, "robot_model_name", "", default="fetch", kind=str)
     robot = robot_by_name(robot_name, str(path))
     root = robot.links[0].name
+    if data.get("is_diff"):
+        raise fields.error("is_diff", "a scene diff is not supported: give the whole PlanningScene")
     world = fields.get(data, "world", "", default={}, kind=dict)
     objects = []
     for i, entry in enumerate(fields.get(world, "collision_objects", "world", default=[], kind=list)):
@@ -292,6 +298,9 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
             raise fields.error(f"{field}.header.frame_id", f"unknown frame '{frame}' (objects must be in '{root}')")
         if entry.get("meshes") or entry.get("planes"):
             raise fields.error(f"{field}.meshes", "only primitive objects are supported")
+        # A whole scene lists what is there: removing or moving an object is for a scene diff.
+        if entry.get("operation", 0) != 0:
+            raise fields.error(f"{field}.operation", f"only ADD (0) is supported, got {brief(entry['operation'])}")
         object_frame = np.eye(4)
         if "pose" in entry:
             object_frame = pose_matrix(*_read_pose(entry["pose"], fields, f"{field}.pose", "orientation"))

@@ -147,6 +147,10 @@ def test_bad_request_names_the_field(tmp_path, fetch):
     with pytest.raises(vgc.InvalidInputError) as caught:
         load_request(write(tmp_path, request, "request.yaml"), fetch)
     assert caught.value.field == "goal_constraints[0].joint_constraints[0].position"
+    for document in ({"vgc_scene": 1, "objects": []}, {"planner_id": "RRTConnect"}):  # a scene; nothing it reads
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            load_request(write(tmp_path, document, "request.yaml"), fetch)
+        assert caught.value.field == "document"
 
 
 def test_bad_planning_scene_names_the_field(tmp_path):
@@ -165,6 +169,17 @@ def test_bad_planning_scene_names_the_field(tmp_path):
     with pytest.raises(vgc.InvalidInputError) as caught:
         vgc.load_scene(write(tmp_path, scene))
     assert caught.value.field == "world.collision_objects[0].header.frame_id"
+    # An object to remove (MoveIt's REMOVE = 1), or a diff, would silently become an obstacle.
+    obstacle = scene["world"]["collision_objects"][0]
+    obstacle["header"]["frame_id"] = "base_link"
+    assert vgc.load_scene(write(tmp_path, scene)).objects[0].id == "a"
+    for document, field in (
+        ({"world": {"collision_objects": [{**obstacle, "operation": 1}]}}, "world.collision_objects[0].operation"),
+        ({**scene, "is_diff": True}, "is_diff"),
+    ):
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            vgc.load_scene(write(tmp_path, document))
+        assert caught.value.field == field
 
 
 def test_unknown_planning_scene_robot(tmp_path):
