@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import vgc
 import yaml
-from vgc.scene_io import load_request
+from vgc.scene_io import load_request, read_yaml
 
 
 def test_builtin_scene_loads_with_a_valid_start():
@@ -133,6 +133,15 @@ def test_malformed_yaml_and_missing_file(tmp_path):
         vgc.load_scene(tmp_path / "missing.yaml")
     with pytest.raises(vgc.InvalidInputError, match="neither"):
         vgc.load_scene(write(tmp_path, {"something": 1}))
+    with pytest.raises(vgc.InvalidInputError, match="folder"):
+        vgc.load_scene(tmp_path)
+    # PyYAML would keep the second `target`; a key given twice is a mistake to name, not to guess.
+    text = "vgc_scene: 1\ntarget: a\nobjects: []\ntarget: b\n"
+    with pytest.raises(vgc.InvalidInputError, match="duplicate key 'target'") as caught:
+        vgc.load_scene(write(tmp_path, text))
+    assert caught.value.field == "line 4"
+    merged = "base: &base {type: box}\nvgc_scene: 1\nobjects: []\nother: {<<: *base, type: sphere}\n"
+    assert read_yaml(write(tmp_path, merged))["other"] == {"type": "sphere"}  # a merge may be overridden
 
 
 def test_bad_request_names_the_field(tmp_path, fetch):
