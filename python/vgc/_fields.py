@@ -1,5 +1,6 @@
 """Typed reads from parsed YAML/JSON that name the offending field in every error."""
 
+import dataclasses
 import math
 import os
 import reprlib
@@ -145,8 +146,6 @@ def _fits(value, kind) -> bool:
 def check_field_types(options, source: str) -> None:
     """Raises InvalidInputError naming the first field of the dataclass `options` whose value is not
     of its annotated type: a bool is no number, and a string no bool."""
-    import dataclasses
-
     for spec in dataclasses.fields(options):
         value = getattr(options, spec.name)
         if not _fits(value, spec.type):

@@ -3,6 +3,7 @@
 Every planner in vgc reports a `PlanResult`, whose JSON form is the contract in docs/results.md.
 """
 
+import numbers
 import time
 from dataclasses import dataclass, field
 
@@ -62,8 +63,8 @@ def joint_goal(scene: Scene, goal: dict[str, float], source: str = "goal") -> np
         raise invalid(source, "goal", f"no value for group joint(s) {', '.join(missing)}")
     movable = {joint.name: i for i, joint in enumerate(scene.robot.joints)}
     for name, value in goal.items():
-        if not np.isfinite(value):
-            raise invalid(source, f"goal.{name}", f"must be finite, got {value}")
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+            raise invalid(source, f"goal.{name}", f"must be a finite number, got {value!r}")
         if name in scene.joint_names:
             joint = scene.robot.joints[movable[name]]
             if not joint.lower - 1e-9 <= value <= joint.upper + 1e-9:
@@ -102,7 +103,7 @@ def solve(
     if not isinstance(scene, Scene):
         raise invalid("solve", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
     for name, value in (("time_limit", time_limit), ("tolerance", tolerance)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1e6:
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < value <= 1e6:
             raise invalid("solve", name, f"must be a positive number (at most 1e6), got {value!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise invalid("solve", "seed", "must be an integer in [0, 2**32)")
