@@ -124,22 +124,23 @@ def as_path(value, source: str, field: str) -> Path:
     return Path(value)
 
 
-def _is_number(value) -> bool:
+def is_number(value) -> bool:
+    """A real number (numpy's included), not a bool; NaN and infinities included."""
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
-def _fits(value, kind) -> bool:
-    """Whether `value` is of an options field's annotated type (finite where a number)."""
+def fits_type(value, kind) -> bool:
+    """Whether `value` is of the annotated type `kind` (finite where a float)."""
     if kind is float:
-        return _is_number(value) and math.isfinite(value)
+        return is_number(value) and math.isfinite(value)
     if kind is int:
         return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
     if kind is bool:
         return isinstance(value, (bool, np.bool_))
     if kind == float | None:
-        return value is None or _fits(value, float)
+        return value is None or fits_type(value, float)
     if kind == tuple[float, float]:
-        return isinstance(value, (tuple, list)) and len(value) == 2 and all(_fits(v, float) for v in value)
+        return isinstance(value, (tuple, list)) and len(value) == 2 and all(fits_type(v, float) for v in value)
     return isinstance(value, kind)
 
 
@@ -148,6 +149,6 @@ def check_field_types(options, source: str) -> None:
     of its annotated type: a bool is no number, and a string no bool."""
     for spec in dataclasses.fields(options):
         value = getattr(options, spec.name)
-        if not _fits(value, spec.type):
+        if not fits_type(value, spec.type):
             name = spec.type.__name__ if isinstance(spec.type, type) else str(spec.type)
             raise invalid(source, spec.name, f"expected {name}, got {brief(value)}")

@@ -13,6 +13,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ._fields import fits_type
 from .errors import invalid
 from .scene_io import builtin_scene_names
 
@@ -173,8 +174,7 @@ def _record(line: bytes, path: Path, number: int) -> dict:
         raise invalid(where, "record", f"expected a JSON object, got {type(record).__name__}")
     for name, kind in RECORD_FIELDS.items():
         value = record.get(name)
-        numeric = kind in (int, float) and isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not (numeric if kind in (int, float) else isinstance(value, kind)):
+        if not fits_type(value, kind):
             raise invalid(where, name, f"missing or not a {kind.__name__}: {value!r}")
     return record
 

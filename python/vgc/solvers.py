@@ -3,13 +3,13 @@
 Every planner in vgc reports a `PlanResult`, whose JSON form is the contract in docs/results.md.
 """
 
-import numbers
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _core
+from ._fields import fits_type, is_number
 from .errors import invalid
 from .scene import Scene
 
@@ -63,7 +63,7 @@ def joint_goal(scene: Scene, goal: dict[str, float], source: str = "goal") -> np
         raise invalid(source, "goal", f"no value for group joint(s) {', '.join(missing)}")
     movable = {joint.name: i for i, joint in enumerate(scene.robot.joints)}
     for name, value in goal.items():
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        if not fits_type(value, float):
             raise invalid(source, f"goal.{name}", f"must be a finite number, got {value!r}")
         if name in scene.joint_names:
             joint = scene.robot.joints[movable[name]]
@@ -103,7 +103,7 @@ def solve(
     if not isinstance(scene, Scene):
         raise invalid("solve", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
     for name, value in (("time_limit", time_limit), ("tolerance", tolerance)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < value <= 1e6:
+        if not is_number(value) or not 0 < value <= 1e6:
             raise invalid("solve", name, f"must be a positive number (at most 1e6), got {value!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise invalid("solve", "seed", "must be an integer in [0, 2**32)")
