@@ -21,6 +21,7 @@ def load_fetch() -> RobotModel:
 
 def load_robot(urdf_path, srdf_path=None) -> RobotModel:
     """A robot from a URDF file and an optional SRDF file (groups, named states, allowed collisions)."""
+    as_path(urdf_path, "load_robot", "urdf_path")  # required; the SRDF is optional
     for path, field in ((urdf_path, "urdf"), (srdf_path, "srdf")):
         if path is not None and not as_path(path, "load_robot", f"{field}_path").is_file():
             raise invalid(path, field, "no such file")

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 import vgc
 import yaml
-from vgc.scene_io import load_request, read_yaml
+from vgc.planner import plan
+from vgc.scene_io import SCENES_DIR, load_request, read_yaml
+from vgc.solvers import solve
 
 
 def test_builtin_scene_loads_with_a_valid_start():
@@ -240,3 +242,22 @@ def test_wrong_configurations_raise_vgc_errors(fetch):
         scene.collision_model.inCollision(np.zeros(3))
     with pytest.raises(vgc.InvalidInputError):
         scene.collision_model.signedDistances(np.full(fetch.dof, np.nan), 0.05)
+
+
+def test_entry_points_name_an_argument_of_the_wrong_type(fetch):
+    calls = [
+        (lambda: vgc.load_scene(5), "scene"),
+        (lambda: vgc.load_scene("box_table", 5), "request"),
+        (lambda: vgc.load_robot(None), "urdf_path"),
+        (lambda: load_request(SCENES_DIR / "box_table.yaml", None), "robot"),
+        (lambda: load_request(SCENES_DIR / "box_table.yaml", fetch), "document"),  # a scene, not a request
+        (lambda: solve(vgc.load_scene("box_table"), np.zeros(8), time_limit="3"), "time_limit"),
+        (lambda: solve(vgc.load_scene("box_table"), ["a"] * 8), "goal"),
+        (lambda: solve(vgc.load_scene("box_table"), np.zeros(8), seed=True), "seed"),
+    ]
+    for call, field in calls:
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            call()
+        assert caught.value.field == field
+    with pytest.raises(vgc.InvalidInputError, match="unknown object ''"):
+        plan(vgc.load_scene("box_table"), target="")  # not the scene's own target
