@@ -113,6 +113,37 @@ struct type_caster<vgc::bindings::AnyArgument> {
   }
 };
 
+/// Python's bool is an int, so pybind11 would pass True as 1 (or 1.0) to a number parameter or
+/// field: `max_iterations = True` would mean one iteration. These casters refuse bools (Python's
+/// and numpy's) and convert the rest as pybind11 does, through a wider type and a range check.
+template <typename T, typename Wide>
+struct NumberWithoutBool {
+  PYBIND11_TYPE_CASTER(T, make_caster<Wide>::name);
+
+  bool load(handle source, bool convert) {
+    const std::string type = Py_TYPE(source.ptr())->tp_name;
+    if (PyBool_Check(source.ptr()) || type == "numpy.bool" || type == "numpy.bool_") return false;
+    make_caster<Wide> wide;
+    if (!wide.load(source, convert)) return false;
+    const Wide number = cast_op<Wide>(wide);
+    if constexpr (std::is_integral_v<T>) {
+      if (number < std::numeric_limits<T>::lowest() || number > std::numeric_limits<T>::max()) return false;
+    }
+    value = static_cast<T>(number);
+    return true;
+  }
+  static handle cast(T number, return_value_policy policy, handle parent) {
+    return make_caster<Wide>::cast(static_cast<Wide>(number), policy, parent);
+  }
+};
+
+template <>
+struct type_caster<int> : NumberWithoutBool<int, long long> {};
+template <>
+struct type_caster<unsigned int> : NumberWithoutBool<unsigned int, unsigned long long> {};
+template <>
+struct type_caster<double> : NumberWithoutBool<double, long double> {};
+
 /// Before the call: every argument but self must hold only numbers where it holds arrays or lists.
 template <>
 struct process_attribute<vgc::bindings::NumericArguments> : process_attribute_default<vgc::bindings::NumericArguments> {

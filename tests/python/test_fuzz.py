@@ -973,7 +973,7 @@ def test_trajopt_pose_goal_and_initial_trajectory(link, pose, initial):
 
 DOUBLES = [math.nan, math.inf, -math.inf, -1.0, -0.0, 0.0, 5e-324, 1e-5, 0.02, 0.5, 3.0, 2e4, 1e300]
 INTS = [-(2**31), -1, 0, 1, 2, 3, 7, 20, 2**31 - 1]
-NOT_NUMBERS = ["1.0", None, [1.0], np.array([1.0, 2.0]), {}, 2**64, -(2**64), 1j]
+NOT_NUMBERS = ["1.0", None, [1.0], np.array([1.0, 2.0]), {}, 2**64, -(2**64), 1j, True, np.True_]
 
 
 def positive(value):
@@ -1108,6 +1108,25 @@ def test_trajopt_options(change):
     options = cheap_trajopt_options()
     if set_option(options, TRAJOPT_FIELDS, *change):
         check_use(TRAJOPT_FIELDS, *change, attempt("solveTrajOpt", small_trajopt, options))
+
+
+def test_a_bool_is_no_number_for_the_core():
+    """Python's bool is an int: pybind11 alone would read True as 1 (`max_iterations = True`, one
+    iteration); every number parameter and field refuses Python's and numpy's bools."""
+    tuck = FETCH.namedConfiguration("tuck")
+    for value in (True, np.True_):
+        for options, name in (
+            (_core.TrajOptOptions(), "max_iterations"),
+            (_core.TrajOptOptions(), "safety_distance"),
+            (_core.RrtConnectOptions(), "seed"),
+            (_core.IkOptions(), "max_solutions"),
+        ):
+            assert_rejected(attempt("setter", setattr, options, name, value), name, type(options).__name__)
+        assert_rejected(attempt("linkPose", _core.linkPose, FETCH, tuck, value), "link")
+        assert_rejected(attempt("Shape.box", _core.Shape.box, value, 1.0, 1.0))
+    options = _core.TrajOptOptions()
+    options.max_iterations, options.safety_distance = np.int64(7), np.float32(0.5)  # numpy numbers are numbers
+    assert (options.max_iterations, options.safety_distance) == (7, 0.5)
 
 
 @examples(60)
