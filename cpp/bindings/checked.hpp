@@ -121,8 +121,10 @@ struct NumberWithoutBool {
   PYBIND11_TYPE_CASTER(T, make_caster<Wide>::name);
 
   bool load(handle source, bool convert) {
-    const std::string type = Py_TYPE(source.ptr())->tp_name;
-    if (PyBool_Check(source.ptr()) || type == "numpy.bool" || type == "numpy.bool_") return false;
+    const char* type = Py_TYPE(source.ptr())->tp_name;  // every number argument passes here: no allocation
+    if (PyBool_Check(source.ptr()) || std::strcmp(type, "numpy.bool") == 0 || std::strcmp(type, "numpy.bool_") == 0) {
+      return false;
+    }
     make_caster<Wide> wide;
     if (!wide.load(source, convert)) return false;
     const Wide number = cast_op<Wide>(wide);

@@ -240,14 +240,17 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   checkOptions(options, static_cast<int>(model.objects().size()));
   Eigen::VectorXd start_group(m);
   for (int j = 0; j < m; ++j) start_group[j] = start[joints[j]];
+  auto outsideLimits = [&robot](int joint, double value) {
+    const Joint& info = robot.joints()[joint];
+    return !(value >= info.lower - 1e-9 && value <= info.upper + 1e-9);
+  };
   if (goal.kind == TrajOptGoal::Kind::Joints) {
     if (goal.joints.size() != m || !goal.joints.allFinite()) {
       throw InvalidInput("solveTrajOpt", "goal", "joint goal needs " + std::to_string(m) + " finite values");
     }
     for (int j = 0; j < m; ++j) {
-      const Joint& joint = robot.joints()[joints[j]];
-      if (!(goal.joints[j] >= joint.lower - 1e-9 && goal.joints[j] <= joint.upper + 1e-9)) {
-        throw InvalidInput("solveTrajOpt", "goal", "outside the joint limits (" + joint.name + ")");
+      if (outsideLimits(joints[j], goal.joints[j])) {
+        throw InvalidInput("solveTrajOpt", "goal", "outside the joint limits (" + robot.joints()[joints[j]].name + ")");
       }
     }
   } else {
@@ -258,10 +261,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   TrajOptResult result;
   // The start is the first waypoint and stays fixed: outside its limits no trajectory can be valid.
   for (int i = 0; i < robot.dof(); ++i) {
-    const Joint& joint = robot.joints()[i];
-    if (!(start[i] >= joint.lower - 1e-9 && start[i] <= joint.upper + 1e-9)) {
+    if (outsideLimits(i, start[i])) {
       result.status = "invalid_start";
-      result.message = "the start configuration is outside the joint limits (" + joint.name + ")";
+      result.message = "the start configuration is outside the joint limits (" + robot.joints()[i].name + ")";
       result.solve_time = elapsed();
       return result;
     }

@@ -525,10 +525,11 @@ def _ours(query: _Query):
         state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
         iterations = range(first, min(first + options.batch, options.max_iterations))
         refine = []
+        at_mu_max = mu <= options.mu_max * (1 + 1e-9)
+        room = min(limit - (len(committed) - 1), horizon - 3)  # waypoints a commitment may still take
         # After the last commitment an outer run's trajectory is only its refinement's start, and
         # the refinement polishes it: polishing it twice lengthens the chain of outer runs.
-        final = mu <= options.mu_max * (1 + 1e-9) and min(limit - (len(committed) - 1), horizon - 3) <= 0
-        polish = not (final and options.stop_final_runs_early)
+        polish = not (at_mu_max and room <= 0 and options.stop_final_runs_early)
         for iteration, (grasp, result) in zip(
             iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, rrt, polish, **state), strict=True
         ):
@@ -538,7 +539,7 @@ def _ours(query: _Query):
             query.log(iteration, "outer", grasp, result, s=successes, **state)
             if result.success:
                 pending.append((result, grasp))
-                if mu <= options.mu_max * (1 + 1e-9):
+                if at_mu_max:
                     refine.append((iteration, grasp, result))
                 else:
                     loose.append(((iteration, grasp, result), committed, state))
@@ -547,7 +548,7 @@ def _ours(query: _Query):
         refinements += _refine(query, refine, committed, rrt, state)
         if successes >= threshold:
             best = min(pending, key=lambda entry: entry[0].cost)[0].trajectory
-            count = min(int(np.ceil(options.commit_fraction * horizon)), limit - (len(committed) - 1), horizon - 3)
+            count = min(int(np.ceil(options.commit_fraction * horizon)), room)
             if count > 0:
                 committed = np.vstack([committed, best[1 : count + 1]])
                 horizon -= count

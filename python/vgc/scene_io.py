@@ -103,7 +103,7 @@ def load_scene(scene, request=None) -> Scene:
 
 def apply_request(scene: Scene, request: PlanRequest) -> Scene:
     """The scene with the request's start state (over the scene's) and planning group."""
-    start = _joint_values(scene.robot, request.start, scene.start, Fields(request.source), "start_state.joint_state")
+    start = joint_values(scene.robot, request.start, scene.start, Fields(request.source), "start_state.joint_state")
     group = request.group or scene.group
     _check_group(scene.robot, group, Fields(request.source), "group_name")
     return replace(scene, start=start, group=group)
@@ -175,7 +175,7 @@ def _joint_state(joint_state: dict, fields: Fields, field: str) -> dict[str, flo
     return values
 
 
-def _joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fields, field: str) -> np.ndarray:
+def joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fields, field: str) -> np.ndarray:
     """`base` with `values` applied; joints fixed in the model or passive are ignored; limits checked."""
     q = np.array(base, dtype=float)
     movable = {j.name: i for i, j in enumerate(robot.joints)}
@@ -261,7 +261,7 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         start = robot.namedConfiguration(start_entry)
     else:
         values = {str(k): fields.joint_value(v, f"start.{k}") for k, v in fields.mapping(start_entry, "start").items()}
-        start = _joint_values(robot, values, robot.defaultConfiguration(), fields, "start")
+        start = joint_values(robot, values, robot.defaultConfiguration(), fields, "start")
     target = fields.get(data, "target", "", default=None, kind=str)
     fixed_grasp = None
     if "fixed_grasp" in data:
@@ -347,7 +347,7 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
     joint_state = fields.get(robot_state, "joint_state", "robot_state", default={}, kind=dict)
     if joint_state:
         values = _joint_state(joint_state, fields, "robot_state.joint_state")
-        start = _joint_values(robot, values, start, fields, "robot_state.joint_state")
+        start = joint_values(robot, values, start, fields, "robot_state.joint_state")
     return Scene(
         name=fields.text(data.get("name"), "name") or path.stem,
         robot=robot,

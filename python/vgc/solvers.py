@@ -9,9 +9,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from ._fields import fits_type, is_number
+from ._fields import Fields, fits_type, is_number
 from .errors import invalid
 from .scene import Scene
+from .scene_io import joint_values
 
 SOLVERS = ("trajopt", "rrt_connect")
 
@@ -65,16 +66,13 @@ def joint_goal(scene: Scene, goal: dict[str, float], source: str = "goal") -> np
     for name, value in goal.items():
         if not fits_type(value, float):
             raise invalid(source, f"goal.{name}", f"must be a finite number, got {value!r}")
-        if name in scene.joint_names:
-            joint = scene.robot.joints[movable[name]]
-            if not joint.lower - 1e-9 <= value <= joint.upper + 1e-9:
-                raise invalid(source, f"goal.{name}", f"{value} is outside the limits [{joint.lower}, {joint.upper}]")
-        elif name not in movable or abs(value - scene.start[movable[name]]) > 1e-9:
+        if name not in scene.joint_names and (name not in movable or abs(value - scene.start[movable[name]]) > 1e-9):
             held = f"starts at {scene.start[movable[name]]}" if name in movable else "is not movable"
             raise invalid(
                 source, f"goal.{name}", f"not in planning group '{scene.group}', which is planned alone; it {held}"
             )
-    return np.array([goal[name] for name in scene.joint_names], dtype=float)
+    full = joint_values(scene.robot, goal, scene.start, Fields(source), "goal")  # names a joint beyond its limits
+    return full[list(scene.robot.group(scene.group))]
 
 
 def solve(
