@@ -298,11 +298,17 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       end = goal.joints;
     } else {
       IkOptions ik;
-      ik.time_limit = std::max(0.05, 0.2 * options.time_limit);
+      ik.time_limit = std::min(options.time_limit, std::max(0.05, 0.2 * options.time_limit));
       ik.position_tolerance = 0.5 * options.position_tolerance;
       ik.orientation_tolerance = 0.5 * options.orientation_tolerance;
       const IkResult solutions = solveIk(robot, joints, goal.link, goal.pose, start, ik);
       // The optimiser cannot reach a pose that IK (which ignores obstacles) cannot.
+      if (solutions.solutions.empty() && elapsed() >= options.time_limit) {
+        result.status = "time_limit";  // the budget ended the search: whether IK can reach it is unknown
+        result.message = "the time limit ran out during IK for the goal pose";
+        result.solve_time = elapsed();
+        return result;
+      }
       if (solutions.solutions.empty()) {
         result.status = "unreachable_goal";
         result.message = solutions.beyond_reach ? "the goal pose is beyond the reach of the planning group"
@@ -421,12 +427,15 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
             }
           }
           trust *= 0.25;
-          if (trust < 1e-4 || elapsed() >= options.time_limit) {
+          if (trust < 1e-4) {
             converged = true;
             break;
           }
+          if (elapsed() >= options.time_limit) break;  // the loop's own check ends the call
         }
       }
+      // Out of budget nothing below can change q: the final measurement covers it.
+      if (out_of_budget) break;
       const Violation reached = detail::violation(problem, samples, q);
       const double worst = std::max(reached.collision_max, reached.goal_max);
       if (worst <= tolerance) break;
@@ -439,6 +448,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       penalty *= options.penalty_growth;
       trust = std::max(trust, 0.1 * options.trust_region);
     }
+    if (out_of_budget) break;  // no round can use denser samples; the final dense check decides
     bool densified = false;
     const Eigen::MatrixXd full = fullTrajectory(q);
     for (int k = 0; k + 1 < waypoints; ++k) {
@@ -488,13 +498,16 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       std::max({result.collision_violation, goal_excess, result.joint_limit_violation, result.step_violation, 0.0});
   // The whole-trajectory check is the per-segment checks together: run it only when they did not
   // all pass (its reason names the first failure).
+  // Out of time with the violation beyond the tolerance the call has failed whatever the check
+  // says, and a trajectory grazing an obstacle can take it thousands of queries: it is not run.
+  const bool failed_in_time = result.status == "time_limit" && result.constraint_violation > tolerance;
   TrajectoryCheck check;
   check.valid = segments_certified;
-  if (!segments_certified) check = checkTrajectory(model, full);
+  if (!segments_certified && !failed_in_time) check = checkTrajectory(model, full);
   result.dense_check_passed = check.valid;
   result.success = result.constraint_violation <= tolerance && check.valid;
   if (!result.success) {
-    result.message = !check.valid
+    result.message = !check.valid && !failed_in_time
                          ? "dense check: " + check.reason
                          : "constraint violation " + std::to_string(result.constraint_violation) +
                                " exceeds the tolerance " + std::to_string(tolerance) + " (" + result.status + ")";

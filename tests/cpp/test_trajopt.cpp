@@ -3,6 +3,8 @@
 #include "../../cpp/src/trajopt_sqp.hpp"
 #include "support.hpp"
 #include "vgc/errors.hpp"
+#include "vgc/inverse_kinematics.hpp"
+#include "vgc/kinematics.hpp"
 #include "vgc/trajectory_check.hpp"
 #include "vgc/trajopt.hpp"
 
@@ -230,6 +232,44 @@ TEST(TrajOpt, ImpossibleProblemFailsWithAReason) {
   EXPECT_FALSE(result.success);
   EXPECT_FALSE(result.message.empty());
   EXPECT_GT(result.constraint_violation, 1e-3);
+}
+
+TEST(TrajOpt, ACallTheTimeLimitEndsSaysSo) {
+  // Through a wall with no time to optimise: the call fails as timed out, and the dense check of a
+  // trajectory that already violates the constraints is not run.
+  auto slider = test::slider();
+  WorldObject wall{"wall", Shape::box(0.02, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  TrajOptOptions options;
+  options.time_limit = 1e-9;
+  const TrajOptResult blocked =
+      solveTrajOpt(CollisionModel(slider, {wall}), {0}, Eigen::VectorXd::Constant(1, -1.0),
+                   TrajOptGoal::jointGoal(Eigen::VectorXd::Constant(1, 1.0)), Eigen::MatrixXd(), 1e-3, 10, options);
+  EXPECT_FALSE(blocked.success);
+  EXPECT_EQ(blocked.status, "time_limit");
+  EXPECT_EQ(blocked.iterations, 0);
+  EXPECT_NE(blocked.message.find("(time_limit)"), std::string::npos) << blocked.message;
+
+  // A reachable pose (the gripper's at `q`) that IK's first attempt from the start misses: the
+  // budget, not the robot's reach, ended the search.
+  const auto robot = test::fetch();
+  const auto& joints = robot->group("arm_with_torso");
+  const int gripper = robot->linkIndex("gripper_link");
+  const Eigen::VectorXd start = robot->namedConfiguration("ready");
+  Eigen::VectorXd q = start;
+  const std::vector<double> values = {0.044, 0.735, 1.319, 2.808, -2.185, 2.182, 2.079, 2.743};
+  for (std::size_t j = 0; j < joints.size(); ++j) q[joints[j]] = values[j];
+  const Eigen::Isometry3d target = linkPose(*robot, q, gripper);
+  IkOptions one_attempt;  // as solveTrajOpt asks: half its pose tolerances
+  one_attempt.max_attempts = 1;
+  one_attempt.position_tolerance = 0.5 * options.position_tolerance;
+  one_attempt.orientation_tolerance = 0.5 * options.orientation_tolerance;
+  ASSERT_TRUE(solveIk(*robot, joints, gripper, target, start, one_attempt).solutions.empty());
+  const TrajOptResult reach =
+      solveTrajOpt(CollisionModel(robot, {}), joints, start, TrajOptGoal::poseGoal(gripper, target), Eigen::MatrixXd(),
+                   1e-3, 10, options);
+  EXPECT_FALSE(reach.success);
+  EXPECT_EQ(reach.status, "time_limit");
+  EXPECT_NE(reach.message.find("during IK"), std::string::npos) << reach.message;
 }
 
 TEST(TrajOpt, RejectsBadInput) {

@@ -77,7 +77,7 @@ struct TrajOptResult {
   double joint_limit_violation = 0.0;   ///< Largest joint-limit excess.
   double step_violation = 0.0;          ///< Largest excess over max_joint_step.
   double constraint_violation = 0.0;    ///< Largest of the above, goal errors measured beyond their tolerances.
-  bool dense_check_passed = false;      ///< checkTrajectory passed on the result.
+  bool dense_check_passed = false;      ///< checkTrajectory passed (not run when time ran out beyond tolerance).
 };
 
 /// @brief Optimises a trajectory for the group `joints` from `start` (full configuration) to `goal`.
