@@ -431,7 +431,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
             converged = true;
             break;
           }
-          if (elapsed() >= options.time_limit) break;  // the loop's own check ends the call
+          if (elapsed() >= options.time_limit) break;  // the check atop the SQP loop ends the call
         }
       }
       // Out of budget nothing below can change q: the final measurement covers it.
@@ -497,9 +497,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   result.constraint_violation =
       std::max({result.collision_violation, goal_excess, result.joint_limit_violation, result.step_violation, 0.0});
   // The whole-trajectory check is the per-segment checks together: run it only when they did not
-  // all pass (its reason names the first failure).
-  // Out of time with the violation beyond the tolerance the call has failed whatever the check
-  // says, and a trajectory grazing an obstacle can take it thousands of queries: it is not run.
+  // all pass (its reason names the first failure), and not when time ran out with the violation
+  // beyond the tolerance: the call has failed whatever it says, and a trajectory grazing an
+  // obstacle can take it thousands of distance queries.
   const bool failed_in_time = result.status == "time_limit" && result.constraint_violation > tolerance;
   TrajectoryCheck check;
   check.valid = segments_certified;
