@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <optional>
 
 #include "ipopt_linear_solver.hpp"
 #include "trajopt_sqp.hpp"
@@ -387,6 +388,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   bool segments_certified = false;  // the last round's per-segment dense checks all passed on q
   result.status = "converged";
   std::vector<Sample> samples = makeSamples(waypoints, steps);
+  // The linearisation of q over `samples`, once a trial step has computed it: an accepted step's
+  // trial point is the next linearisation point.
+  std::optional<Linearisation> at_q;
   for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
     double previous_worst = INFINITY;
     for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
@@ -397,7 +401,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
           break;
         }
         ++result.iterations;
-        const Linearisation linearisation = detail::linearise(problem, samples, q);
+        const Linearisation linearisation = at_q ? std::move(*at_q) : detail::linearise(problem, samples, q);
+        at_q.reset();
         const Violation current = detail::violation(linearisation);
         const double merit = detail::merit(problem, q, current, penalty);
         if (options.print_level > 0) {
@@ -417,10 +422,12 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
             break;
           }
           if (qp->solved()) {
-            const Violation next = detail::violation(problem, samples, qp->solution());
+            Linearisation trial = detail::linearise(problem, samples, qp->solution());
+            const Violation next = detail::violation(trial);
             const double actual = merit - detail::merit(problem, qp->solution(), next, penalty);
             if (actual > 0.25 * predicted) {
               q = qp->solution();
+              at_q = std::move(trial);
               trust = std::min(1.5 * trust, options.trust_region * 10.0);
               converged = options.stop_at_tolerance && std::max(next.collision_max, next.goal_max) <= tolerance;
               break;
@@ -436,7 +443,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       }
       // Out of budget nothing below can change q: the final measurement covers it.
       if (out_of_budget) break;
-      const Violation reached = detail::violation(problem, samples, q);
+      const Violation reached = at_q ? detail::violation(*at_q) : detail::violation(problem, samples, q);
       const double worst = std::max(reached.collision_max, reached.goal_max);
       if (worst <= tolerance) break;
       // A penalty increase that cut the worst violation by less than a tenth met an infeasible
@@ -462,6 +469,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       break;
     }
     samples = makeSamples(waypoints, steps);
+    at_q.reset();
   }
 
   // Measure the result: violations over the final samples (every pair), goal errors, dense check.
