@@ -391,6 +391,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   // The linearisation of q over `samples`, once a trial step has computed it: an accepted step's
   // trial point is the next linearisation point.
   std::optional<Linearisation> at_q;
+  auto violationAtQ = [&] { return at_q ? detail::violation(*at_q) : detail::violation(problem, samples, q); };
   for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
     double previous_worst = INFINITY;
     for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
@@ -443,7 +444,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       }
       // Out of budget nothing below can change q: the final measurement covers it.
       if (out_of_budget) break;
-      const Violation reached = at_q ? detail::violation(*at_q) : detail::violation(problem, samples, q);
+      const Violation reached = violationAtQ();
       const double worst = std::max(reached.collision_max, reached.goal_max);
       if (worst <= tolerance) break;
       // A penalty increase that cut the worst violation by less than a tenth met an infeasible
@@ -475,7 +476,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   // Measure the result: violations over the final samples (every pair), goal errors, dense check.
   result.trajectory = q;
   result.cost = trajectoryCost(q);
-  result.collision_violation = detail::violation(problem, samples, q).collision_max;
+  result.collision_violation = violationAtQ().collision_max;
   const Eigen::MatrixXd full = fullTrajectory(q);
   for (int k = 0; k < waypoints; ++k) {
     for (int j = 0; j < m; ++j) {
