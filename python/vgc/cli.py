@@ -199,13 +199,15 @@ def parser() -> argparse.ArgumentParser:
     plan_command.add_argument("--method", choices=METHODS, default="ours")
     plan_command.add_argument("--seed", type=int, default=0)
     plan_command.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds")
-    plan_command.add_argument("--batch", type=int, default=1, help="grasps tried side by side per outer iteration")
+    plan_command.add_argument(
+        "--batch", type=int, default=1, help="at least this many grasps per commitment check (1: the paper's loop)"
+    )
     plan_command.add_argument(
         "--workers",
         type=int,
         default=0,
-        help="threads for TrajOpt runs side by side: a batch's, and refinements in the background "
-        "(0: one per core; the answer is the same for any number)",
+        help="threads for TrajOpt runs side by side: the outer iterations that cannot affect each other, "
+        "then refinements (0: one per core; the answer is the same for any number)",
     )
     plan_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     plan_command.add_argument("--record", help="write a rerun recording (.rrd) of the whole plan here")

@@ -5,8 +5,12 @@ Every method is a pure function of (scene, target, options, seed) and returns a 
 record per TrajOpt run. `plan` is the entry point; docs/grasps.md explains the algorithm.
 """
 
+import itertools
+import math
+import queue
+import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -45,8 +49,8 @@ class PlannerOptions:
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
-    batch: int = 1  # Grasps per outer iteration, evaluated side by side (1: the paper's algorithm).
-    workers: int = 1  # Threads for TrajOpt runs side by side (a batch's; refinements in the background); same answer.
+    batch: int = 1  # At least this many grasps per commitment check, side by side (1: the paper's algorithm).
+    workers: int = 1  # Threads for TrajOpt runs side by side (independent outer runs, refinements); same answer.
     grasp_draws: int = 100  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
@@ -199,6 +203,72 @@ def _rrt_options(seed: int, time_limit: float, waypoints: int, max_samples: int)
     return options
 
 
+class _PriorityPool:
+    """Worker threads that take the most urgent task first: outer runs, the chain every later
+    iteration waits for, before refinements, on which only the final choice depends."""
+
+    def __init__(self, workers: int):
+        self._tasks = queue.PriorityQueue()
+        self._order = itertools.count()  # first come, first served within a priority
+        self._threads = [threading.Thread(target=self._work, daemon=True) for _ in range(workers)]
+        for thread in self._threads:
+            thread.start()
+
+    def submit(self, priority: int, task, *args) -> Future:
+        future = Future()
+        self._tasks.put((priority, next(self._order), future, task, args))
+        return future
+
+    def _work(self) -> None:
+        while True:
+            _, _, future, task, args = self._tasks.get()
+            if task is None:
+                return
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(task(*args))
+            except BaseException as error:  # handed to whoever waits for the result
+                future.set_exception(error)
+
+    def __enter__(self) -> "_PriorityPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for _ in self._threads:
+            self._tasks.put((math.inf, next(self._order), None, None, ()))
+        for thread in self._threads:
+            thread.join()
+
+
+class _Deferred:
+    """A task run where its result is first asked for: without workers, a speculative outer run
+    that is cancelled costs nothing."""
+
+    def __init__(self, task, *args):
+        self._task, self._args, self._result = task, args, None
+
+    def result(self):
+        if self._task is not None:
+            self._result, self._task = self._task(*self._args), None
+        return self._result
+
+    def cancel(self) -> bool:
+        self._task = None
+        return True
+
+
+@dataclass(frozen=True)
+class _Draws:
+    """An outer iteration's draws: the grasps TrajOpt rejected before optimising, then the grasp
+    it optimised towards and what it found."""
+
+    rejected: list  # (grasp, outcome)
+    grasp: Grasp
+    outcome: _Outcome
+    refine_seed: int  # seeds the RRT-Connect start of this grasp's refinement from the start, if it takes one
+
+
 @dataclass
 class _Query:
     """What every method shares: the scene, its target, the sampler, the clock and the run log."""
@@ -206,12 +276,13 @@ class _Query:
     scene: Scene
     target: str
     options: PlannerOptions
+    seed: int
     rng: np.random.Generator
     sampler: GraspSampler
     started: float
     solver: _Solver
     recording: object = None
-    pool: ThreadPoolExecutor | None = None
+    pool: _PriorityPool | None = None
     runs: list = field(default_factory=list)
 
     @property
@@ -225,23 +296,31 @@ class _Query:
     def remaining(self) -> float:
         return self.options.time_limit - (time.perf_counter() - self.started)
 
-    def trajopt(self, runs: list[_Run]) -> list[_Outcome]:
-        """TrajOpt runs, side by side in the worker threads when there are several, all within the
-        query's time budget."""
-        deadline = time.time() + self.remaining()
-        if self.pool is None or len(runs) == 1:
-            return [self.solver.run(run, deadline) for run in runs]
-        return list(self.pool.map(lambda run: self.solver.run(run, deadline), runs))
+    def deadline(self) -> float:
+        """The query's deadline on time.time()'s clock, which the solvers read."""
+        return time.time() + self.remaining()
+
+    def iteration_rng(self, iteration: int) -> np.random.Generator:
+        """The generator of one outer iteration's draws (the iteration-th child of the query's seed):
+        what an iteration draws depends on no other iteration, so independent ones can run in any
+        order, or side by side."""
+        return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(iteration,)))
 
     def submit(self, run: _Run) -> Future:
-        """A TrajOpt run in the background on a worker thread (or now, without workers), within the
+        """A refinement in the background on a worker thread (or now, without workers), within the
         query's time budget."""
-        deadline = time.time() + self.remaining()
         if self.pool is not None:
-            return self.pool.submit(self.solver.run, run, deadline)
+            return self.pool.submit(1, self.solver.run, run, self.deadline())
         done = Future()
-        done.set_result(self.solver.run(run, deadline))
+        done.set_result(self.solver.run(run, self.deadline()))
         return done
+
+    def submit_draws(self, iteration: int, *args) -> Future | _Deferred:
+        """An outer iteration's draws and run (`_draws`) ahead of any refinement on the worker threads;
+        without workers, deferred until its result is asked for."""
+        if self.pool is not None:
+            return self.pool.submit(0, _draws, self, iteration, *args, self.deadline())
+        return _Deferred(lambda: _draws(self, iteration, *args, self.deadline()))
 
     def reserve(self) -> int:
         """A place in the iteration log for a result that comes later (log(..., at=place))."""
@@ -313,7 +392,7 @@ def plan(
     joints = list(scene.robot.group(scene.group))
     link = scene.robot.linkIndex(sampler.gripper.link)
     solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
-    query = _Query(scene, target, options, np.random.default_rng(seed), sampler, started, solver, recording)
+    query = _Query(scene, target, options, seed, np.random.default_rng(seed), sampler, started, solver, recording)
     report = scene.start_report()
     if not report["start_valid"]:
         reason = "outside the joint limits" if not report["start_in_limits"] else "in collision"
@@ -327,7 +406,7 @@ def plan(
     }[method]
     if options.workers > 1 and method in ("ours", "vg_multi"):
         # The solvers release the GIL, and Ipopt solves run concurrently with vgc's linear solver.
-        with ThreadPoolExecutor(options.workers) as pool:
+        with _PriorityPool(options.workers) as pool:
             query.pool = pool
             trajectory, grasp, status, message = run(query)
     else:
@@ -362,55 +441,48 @@ def _options_dict(options: PlannerOptions) -> dict:
     return values
 
 
-def _sample(query: _Query, iteration: int, start_group: np.ndarray) -> Grasp:
+def _sample(query: _Query, start_group: np.ndarray, rng: np.random.Generator) -> Grasp:
     """A random grasp, turned to face the gripper at `start_group`."""
-    grasp = query.facing(start_group, query.sampler.sample(query.rng))
-    if query.recording is not None:
-        query.recording.log_grasp(iteration, grasp)
-    return grasp
+    return query.facing(start_group, query.sampler.sample(rng))
 
 
-def _sampled_runs(
+def _draws(
     query: _Query,
-    iterations,
+    iteration: int,
     start_group: np.ndarray,
     tolerance: float,
     waypoints: int,
     rrt: bool,
-    polish: bool = True,
-    **state,
-):
-    """(grasp, outcome) per iteration: TrajOpt from `start_group` to a random grasp (from an
-    RRT-Connect path to it where `rrt`, else from the straight line). A grasp that
-    TrajOpt rejects before optimising is logged as "rejected" and redrawn, up to grasp_draws draws
-    per iteration, so MaxIters counts runs that optimised. Draws happen in iteration order, round
-    by round, so the answer does not depend on how many workers run the batch."""
-    pending, chosen = list(iterations), {}
+    polish: bool,
+    deadline: float,
+) -> _Draws:
+    """One outer iteration: TrajOpt from `start_group` to a random grasp (from an RRT-Connect path
+    to it where `rrt`, else from the straight line), all drawn from the iteration's own generator. A
+    grasp TrajOpt rejects before optimising is drawn again, up to grasp_draws draws, so MaxIters
+    counts runs that optimised. Pure: the caller logs and records what it returns, in order."""
+    rng = query.iteration_rng(iteration)
+    rejected = []
     for draw in range(query.options.grasp_draws):
-        grasps = [_sample(query, iteration, start_group) for iteration in pending]
+        grasp = _sample(query, start_group, rng)
         redrawable = draw + 1 < query.options.grasp_draws
-        runs = [
-            _Run(start_group, g.pose, None, tolerance, waypoints, _rrt_seed(query, rrt), redrawable, polish)
-            for g in grasps
-        ]
-        outcomes = query.trajopt(runs)
-        redraw = []
-        for iteration, grasp, outcome in zip(pending, grasps, outcomes, strict=True):
-            if outcome.status in REJECTED_GRASP and draw + 1 < query.options.grasp_draws:
-                query.log(iteration, "rejected", grasp, outcome, **state)
-                redraw.append(iteration)
-            else:
-                chosen[iteration] = (grasp, outcome)
-        pending = redraw
-        if not pending:
+        rrt_seed = int(rng.integers(2**31)) if rrt else None
+        run = _Run(start_group, grasp.pose, None, tolerance, waypoints, rrt_seed, redrawable, polish)
+        outcome = query.solver.run(run, deadline)
+        if not (redrawable and outcome.status in REJECTED_GRASP):
             break
-    return [chosen[iteration] for iteration in iterations]
+        rejected.append((grasp, outcome))
+    return _Draws(rejected, grasp, outcome, int(rng.integers(2**31)))
 
 
-def _rrt_seed(query: _Query, rrt: bool) -> int | None:
-    """A seed for a run's RRT-Connect initialisation where `rrt`, else None (a straight line): none
-    is drawn for straight lines, which keeps their random stream as it was."""
-    return int(query.rng.integers(2**31)) if rrt else None
+def _take(query: _Query, iteration: int, draws: _Draws, **state) -> None:
+    """Logs and records an iteration's draws: its rejected grasps, then its outer run."""
+    for grasp, outcome in draws.rejected:
+        if query.recording is not None:
+            query.recording.log_grasp(iteration, grasp)
+        query.log(iteration, "rejected", grasp, outcome, **{k: v for k, v in state.items() if k != "s"})
+    if query.recording is not None:
+        query.recording.log_grasp(iteration, draws.grasp)
+    query.log(iteration, "outer", draws.grasp, draws.outcome, **state)
 
 
 def _always_rrt(query: _Query) -> bool:
@@ -418,16 +490,19 @@ def _always_rrt(query: _Query) -> bool:
 
 
 def _variable_goal(query: _Query, grasps: int):
-    """Variable Goal baselines: TrajOpt at mu_max to `grasps` random grasps; the cheapest success wins."""
+    """Variable Goal baselines: TrajOpt at mu_max to `grasps` random grasps, side by side with
+    workers; the cheapest success wins."""
     start = query.scene.start[query.joints]
-    best = None
     options = query.options
-    for iteration, (grasp, result) in enumerate(
-        _sampled_runs(query, range(grasps), start, options.mu_max, options.waypoints, _always_rrt(query))
-    ):
-        query.log(iteration, "outer", grasp, result)
-        if result.success and (best is None or result.cost < best[0].cost):
-            best = (result, grasp)
+    runs = [
+        query.submit_draws(k, start, options.mu_max, options.waypoints, _always_rrt(query), True) for k in range(grasps)
+    ]
+    best = None
+    for iteration, run in enumerate(runs):
+        draws = run.result()
+        _take(query, iteration, draws)
+        if draws.outcome.success and (best is None or draws.outcome.cost < best[0].cost):
+            best = (draws.outcome, draws.grasp)
     return _best_or_failure(query, best)
 
 
@@ -444,8 +519,9 @@ def _fixed_goal(query: _Query):
     grasp = query.facing(start, query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
     if query.recording is not None:
         query.recording.log_grasp(0, grasp)
-    seed = _rrt_seed(query, _always_rrt(query))
-    (result,) = query.trajopt([_Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints, seed)])
+    seed = int(query.rng.integers(2**31)) if _always_rrt(query) else None
+    run = _Run(start, grasp.pose, None, query.options.mu_max, query.options.waypoints, seed)
+    result = query.solver.run(run, query.deadline())
     query.log(0, "outer", grasp, result)
     return _best_or_failure(query, (result, grasp) if result.success else None)
 
@@ -455,7 +531,9 @@ def _rrt_connect(query: _Query):
     grasp without any is redrawn, up to grasp_draws draws)."""
     scene, model = query.scene, query.scene.collision_model
     for _ in range(query.options.grasp_draws):
-        grasp = _sample(query, 0, scene.start[query.joints])
+        grasp = _sample(query, scene.start[query.joints], query.rng)
+        if query.recording is not None:
+            query.recording.log_grasp(0, grasp)
         seed = int(query.rng.integers(2**31))
         goals = collision_free_ik(scene, query.joints, query.link, grasp.pose, scene.start, seed, query.remaining())
         if goals or query.remaining() <= 0:
@@ -504,11 +582,18 @@ def _ours(query: _Query):
     Whenever mu <= mu_max, a success is refined: committed + current waypoints re-optimised over the
     whole horizon, and a valid result becomes a candidate. The answer is the cheapest candidate.
 
+    The loop is the paper's, run a window at a time: with s successes since the last commitment,
+    none of the next s_thres - s iterations can change the horizon or mu the others start from (at
+    most the last can complete the s_thres successes), and once nothing more can be committed at
+    mu_max none of the remaining ones can. A window's runs go to the workers side by side, and their
+    results are taken in order, so the answer does not depend on the number of workers.
+
     Beyond the paper: once `rrt_fallback` outer runs that optimised have failed in a row, every
-    later run towards a sampled grasp starts from an RRT-Connect path instead of a straight line;
-    with `refine_loose`, a query that ends without a candidate refines the successes it found at
-    mu > mu_max; and with `stop_final_runs_early`, once nothing more can be committed, an outer run
-    stops within mu_max and leaves the polish to its refinement.
+    later run towards a sampled grasp starts from an RRT-Connect path instead of a straight line
+    (the window's later runs start again so); with `refine_loose`, a query that ends without a
+    candidate refines the successes it found at mu > mu_max; and with `stop_final_runs_early`, once
+    nothing more can be committed, an outer run stops within mu_max and leaves the polish to its
+    refinement.
     """
     options = query.options
     rrt = _always_rrt(query)
@@ -519,47 +604,52 @@ def _ours(query: _Query):
     limit = int(np.floor(options.max_committed * options.waypoints))
     pending, refinements = [], []
     loose = []  # successes at mu > mu_max, with the committed waypoints and the state they had
-    for first in range(0, options.max_iterations, options.batch):
-        if query.remaining() <= 0:
-            break
-        state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
-        iterations = range(first, min(first + options.batch, options.max_iterations))
-        refine = []
+    iteration = 0
+    while iteration < options.max_iterations and query.remaining() > 0:
         at_mu_max = mu <= options.mu_max * (1 + 1e-9)
         room = min(limit - (len(committed) - 1), horizon - 3)  # waypoints a commitment may still take
+        settled = at_mu_max and room <= 0  # commitments can change neither mu nor the horizon any more
         # After the last commitment an outer run's trajectory is only its refinement's start, and
         # the refinement polishes it: polishing it twice lengthens the chain of outer runs.
-        polish = not (at_mu_max and room <= 0 and options.stop_final_runs_early)
-        for iteration, (grasp, result) in zip(
-            iterations, _sampled_runs(query, iterations, committed[-1], mu, horizon, rrt, polish, **state), strict=True
-        ):
+        polish = not (settled and options.stop_final_runs_early)
+        width = options.max_iterations if settled else max(options.batch, threshold - successes)
+        window = range(iteration, min(iteration + width, options.max_iterations))
+        start = (committed[-1], mu, horizon)
+        runs = [query.submit_draws(k, *start, rrt, polish) for k in window]
+        for position, k in enumerate(window):
+            state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
+            draws = runs[position].result()
+            result = draws.outcome
             successes += int(result.success)
             if result.status not in REJECTED_GRASP:
                 failures = 0 if result.success else failures + 1
-            query.log(iteration, "outer", grasp, result, s=successes, **state)
+            _take(query, k, draws, s=successes, **state)
             if result.success:
-                pending.append((result, grasp))
-                if at_mu_max:
-                    refine.append((iteration, grasp, result))
+                entry = (k, draws.grasp, result, draws.refine_seed)
+                pending.append(entry)
+                if at_mu_max:  # nothing later depends on a refinement but the final choice
+                    refinements += _refine(query, [entry], committed, rrt, state)
                 else:
-                    loose.append(((iteration, grasp, result), committed, state))
-        # Nothing later depends on a refinement but the final choice, so with workers the
-        # refinements run in the background while the outer iterations go on.
-        refinements += _refine(query, refine, committed, rrt, state)
-        if successes >= threshold:
-            best = min(pending, key=lambda entry: entry[0].cost)[0].trajectory
-            count = min(int(np.ceil(options.commit_fraction * horizon)), room)
-            if count > 0:
-                committed = np.vstack([committed, best[1 : count + 1]])
-                horizon -= count
-            mu = max(mu * options.mu_decay, options.mu_max)
-            threshold += 1
-            successes, pending = 0, []
-        # Straight lines that keep failing meet obstacles they cannot leave (a cage, a deep box): the
-        # paper's scenes failed at most 4 in a row in 1,200 queries (docs/grasps.md).
-        rrt |= 0 < options.rrt_fallback <= failures
-        if query.recording is not None:
-            query.recording.log_state(iterations[-1], mu, horizon, successes, threshold, committed)
+                    loose.append((entry, committed, state))
+            # Straight lines that keep failing meet obstacles they cannot leave (a cage, a deep box):
+            # the paper's scenes failed at most 4 in a row in 1,200 queries (docs/grasps.md).
+            if not rrt and 0 < options.rrt_fallback <= failures:
+                rrt = True
+                for later in range(position + 1, len(window)):  # they started from straight lines
+                    runs[later].cancel()
+                    runs[later] = query.submit_draws(window[later], *start, rrt, polish)
+            if successes >= threshold and (settled or position + 1 == len(window)):
+                best = min(pending, key=lambda entry: entry[2].cost)[2].trajectory
+                count = min(int(np.ceil(options.commit_fraction * horizon)), room)
+                if count > 0:
+                    committed = np.vstack([committed, best[1 : count + 1]])
+                    horizon -= count
+                mu = max(mu * options.mu_decay, options.mu_max)
+                threshold += 1
+                successes, pending = 0, []
+            if query.recording is not None:
+                query.recording.log_state(k, mu, horizon, successes, threshold, committed)
+        iteration = window.stop
     candidates = _candidates(query, refinements)
     if not candidates and options.refine_loose and query.remaining() > 0:
         # The iterations ran out before mu reached mu_max, or none succeeded there: the successes at a
@@ -574,9 +664,10 @@ def _ours(query: _Query):
 
 
 def _refine(query: _Query, entries: list, committed: np.ndarray, rrt: bool, state: dict) -> list:
-    """Submits the refinements of successful outer runs (iteration, grasp, outcome): the committed
-    waypoints joined to each solution, optimised over the whole horizon at mu_max, and with
-    refine_from_start the same grasp afresh from the start. Returns what _candidates collects."""
+    """Submits the refinements of successful outer runs (iteration, grasp, outcome, refine seed):
+    the committed waypoints joined to each solution, optimised over the whole horizon at mu_max,
+    and with refine_from_start the same grasp afresh from the start. Returns what _candidates
+    collects."""
     options = query.options
     full = (options.mu_max, options.waypoints)
     runs = [
@@ -584,8 +675,9 @@ def _refine(query: _Query, entries: list, committed: np.ndarray, rrt: bool, stat
         for entry in entries
     ]
     if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
-        runs += [(entry, _Run(committed[0], entry[1].pose, None, *full, _rrt_seed(query, rrt))) for entry in entries]
-    return [(iteration, grasp, state, query.reserve(), query.submit(run)) for (iteration, grasp, _), run in runs]
+        afresh = [_Run(committed[0], grasp.pose, None, *full, seed if rrt else None) for _, grasp, _, seed in entries]
+        runs += list(zip(entries, afresh, strict=True))
+    return [(entry[0], entry[1], state, query.reserve(), query.submit(run)) for entry, run in runs]
 
 
 def _candidates(query: _Query, refinements: list) -> list:
