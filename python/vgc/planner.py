@@ -235,6 +235,13 @@ class _PriorityPool:
         return self
 
     def __exit__(self, *exc) -> None:
+        # Whatever is still queued (a query that raised) can serve nothing: drop it, then stop.
+        while True:
+            try:
+                future = self._tasks.get_nowait()[2]
+            except queue.Empty:
+                break
+            future.cancel()
         for _ in self._threads:
             self._tasks.put((math.inf, next(self._order), None, None, ()))
         for thread in self._threads:

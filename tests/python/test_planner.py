@@ -5,6 +5,7 @@ import dataclasses
 import json
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ import vgc
 from reference import mesh_penetrations
 from test_recording import read
 from vgc import _core
-from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, plan, planner_options
+from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, _PriorityPool, plan, planner_options
 from vgc.recording import Recording
 
 SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
@@ -289,6 +290,26 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     never = plan(scene, method="ours", seed=6, options=planner_options(rrt_fallback=0, **options))
     assert np.array_equal(np.asarray(default.trajectory), np.asarray(never.trajectory))
     assert {r["initial"] for r in never.details["iterations"]} <= {"straight", "given"}
+
+
+def test_the_workers_take_outer_runs_first_and_drop_what_is_left():
+    # Outer runs (priority 0) hold up every later iteration; refinements (1) only the final choice.
+    taken = []
+    with _PriorityPool(1) as pool:
+        gate = threading.Event()
+        pool.submit(0, gate.wait)  # keeps the one worker busy while the others queue
+        later = [pool.submit(1, taken.append, "refinement"), pool.submit(0, taken.append, "outer")]
+        gate.set()
+        for future in later:
+            future.result()
+    assert taken == ["outer", "refinement"]
+    # A query that ends with tasks still queued (it raised) cancels them instead of running them.
+    with _PriorityPool(1) as pool:
+        gate = threading.Event()
+        pool.submit(0, gate.wait)
+        queued = pool.submit(1, taken.append, "after the query")
+        threading.Timer(0.2, gate.set).start()  # frees the worker once the pool has begun to close
+    assert queued.cancelled() and taken == ["outer", "refinement"]
 
 
 def test_a_window_restarted_by_the_fallback_gives_the_serial_answer():
