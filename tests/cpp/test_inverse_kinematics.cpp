@@ -55,6 +55,7 @@ TEST(InverseKinematics, UnreachablePoseFails) {
   const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
   IkOptions options;
   options.max_attempts = 5;
+  options.time_limit = 60.0;  // the attempts, not the clock, end a slow (sanitizer) build's search
   // Beyond the reach ball: no attempt at all.
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
   far.translation() = Eigen::Vector3d(3.0, 0.0, 1.0);

@@ -25,7 +25,7 @@ TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
   Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
   RrtConnectOptions options;
   options.seed = 42;
-  options.time_limit = 5.0;
+  options.time_limit = 60.0;  // a repeat must take the same samples: the clock must not stop either search
   const RrtConnectResult a = planRrtConnect(model, joints, start, {goal}, options);
   ASSERT_TRUE(a.success) << a.status;
   EXPECT_LT((a.trajectory.row(0).transpose() - test::groupOf(start, joints)).norm(), 1e-12);
@@ -47,7 +47,7 @@ TEST(RrtConnect, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
   const Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
   RrtConnectOptions options;
   options.seed = 7;
-  options.time_limit = 5.0;
+  options.time_limit = 60.0;  // the sample budget, not the clock, must end the second search
   options.max_samples = 20000;
   const RrtConnectResult found = planRrtConnect(model, joints, start, {goal}, options);
   ASSERT_TRUE(found.success) << found.status;
@@ -71,6 +71,7 @@ TEST(RrtConnect, APathThroughAWallTheDiscreteChecksMissIsNotReturned) {
   RrtConnectOptions options;
   options.resolution = 0.2;
   options.max_samples = 500;
+  options.time_limit = 60.0;  // the samples, not the clock, end a slow (sanitizer) build's search
   const RrtConnectResult open = planRrtConnect(CollisionModel(robot, {}), {0}, start, {goal}, options);
   ASSERT_TRUE(open.success) << open.status;
   const RrtConnectResult walled = planRrtConnect(CollisionModel(robot, {wall}), {0}, start, {goal}, options);
