@@ -481,15 +481,16 @@ def _draws(
     return _Draws(rejected, grasp, outcome, int(rng.integers(2**31)))
 
 
-def _take(query: _Query, iteration: int, draws: _Draws, **state) -> None:
-    """Logs and records an iteration's draws: its rejected grasps, then its outer run."""
+def _take(query: _Query, iteration: int, draws: _Draws, state: dict, **outer) -> None:
+    """Logs and records an iteration's draws: its rejected grasps, then its outer run (with `outer`
+    beside the commitment state)."""
     for grasp, outcome in draws.rejected:
         if query.recording is not None:
             query.recording.log_grasp(iteration, grasp)
-        query.log(iteration, "rejected", grasp, outcome, **{k: v for k, v in state.items() if k != "s"})
+        query.log(iteration, "rejected", grasp, outcome, **state)
     if query.recording is not None:
         query.recording.log_grasp(iteration, draws.grasp)
-    query.log(iteration, "outer", draws.grasp, draws.outcome, **state)
+    query.log(iteration, "outer", draws.grasp, draws.outcome, **outer, **state)
 
 
 def _always_rrt(query: _Query) -> bool:
@@ -507,7 +508,7 @@ def _variable_goal(query: _Query, grasps: int):
     best = None
     for iteration, run in enumerate(runs):
         draws = run.result()
-        _take(query, iteration, draws)
+        _take(query, iteration, draws, {})
         if draws.outcome.success and (best is None or draws.outcome.cost < best[0].cost):
             best = (draws.outcome, draws.grasp)
     return _best_or_failure(query, best)
@@ -630,7 +631,7 @@ def _ours(query: _Query):
             successes += int(result.success)
             if result.status not in REJECTED_GRASP:
                 failures = 0 if result.success else failures + 1
-            _take(query, k, draws, s=successes, **state)
+            _take(query, k, draws, state, s=successes)
             if result.success:
                 entry = (k, draws.grasp, result, draws.refine_seed)
                 pending.append(entry)
