@@ -10,13 +10,14 @@
 namespace vgc {
 namespace {
 
-double wrapAngle(double angle) { return std::remainder(angle, 2.0 * M_PI); }
-
-/// Keeps a configuration inside the joint limits; continuous joints are wrapped instead.
-void project(const RobotModel& robot, const std::vector<int>& joints, Eigen::VectorXd& q) {
+/// Keeps a configuration inside the joint limits. A continuous joint takes instead the angle
+/// equivalent to its value that is nearest its value in `seed`: a trajectory from the seed then
+/// turns it at most half a turn, not up to a whole one.
+void project(const RobotModel& robot, const std::vector<int>& joints, const Eigen::VectorXd& seed, Eigen::VectorXd& q) {
   for (int joint : joints) {
     const Joint& info = robot.joints()[joint];
-    q[joint] = info.type == JointType::Continuous ? wrapAngle(q[joint]) : std::clamp(q[joint], info.lower, info.upper);
+    q[joint] = info.type == JointType::Continuous ? seed[joint] + std::remainder(q[joint] - seed[joint], 2.0 * M_PI)
+                                                  : std::clamp(q[joint], info.lower, info.upper);
   }
 }
 
@@ -107,7 +108,7 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
         q[joint] = std::uniform_real_distribution<double>(lower, upper)(generator);
       }
     }
-    project(robot, joints, q);
+    project(robot, joints, seed_configuration, q);
     double damping = 1e-3;
     for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
       ++result.iterations;
@@ -126,7 +127,7 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
       const Eigen::VectorXd step = j.transpose() * normal.ldlt().solve(error);
       Eigen::VectorXd candidate = q;
       for (int k = 0; k < m; ++k) candidate[joints[k]] += step[k];
-      project(robot, joints, candidate);
+      project(robot, joints, seed_configuration, candidate);
       const double candidate_error = poseError(linkPose(robot, candidate, link), target).norm();
       if (candidate_error < error.norm()) {
         q = candidate;

@@ -35,6 +35,51 @@ TEST(InverseKinematics, ReachesReachablePosesWithinLimitsAndDistinct) {
   }
 }
 
+TEST(InverseKinematics, ContinuousJointsTakeTheAngleNearestTheSeed) {
+  const auto robot = test::fetch();
+  const int gripper = robot->linkIndex("gripper_link");
+  const auto& joints = robot->group("arm_with_torso");
+  std::mt19937_64 generator(7);
+  IkOptions options;
+  options.seed = 2;
+  options.max_solutions = 4;
+  options.time_limit = 60.0;  // the attempt count bounds the work
+  int continuous_checked = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    // Random seeds put the roll joints anywhere in [-pi, pi], often near a half turn.
+    const Eigen::VectorXd seed = test::randomConfiguration(*robot, generator);
+    const Eigen::Isometry3d target = linkPose(*robot, test::randomConfiguration(*robot, generator), gripper);
+    const IkResult result = solveIk(*robot, joints, gripper, target, seed, options);
+    ASSERT_TRUE(result.success()) << "trial " << trial;
+    for (const auto& q : result.solutions) {
+      EXPECT_LT(poseError(linkPose(*robot, q, gripper), target).head<3>().norm(), options.position_tolerance);
+      for (int joint : joints) {
+        if (robot->joints()[joint].type != JointType::Continuous) continue;
+        EXPECT_LE(std::abs(q[joint] - seed[joint]), M_PI + 1e-12) << robot->joints()[joint].name;
+        ++continuous_checked;
+      }
+    }
+  }
+  EXPECT_GT(continuous_checked, 0);
+}
+
+TEST(InverseKinematics, AWristHalfATurnOverGoesTheShortWay) {
+  const auto robot = test::fetch();
+  const int gripper = robot->linkIndex("gripper_link");
+  const int wrist = robot->jointIndex("wrist_roll_joint");
+  Eigen::VectorXd seed = robot->namedConfiguration("ready");
+  seed[wrist] = 3.0;
+  Eigen::VectorXd turned = seed;
+  turned[wrist] = -3.0;  // 0.28 rad on from 3.0 across the half turn
+  IkOptions options;
+  options.time_limit = 60.0;
+  const IkResult result =
+      solveIk(*robot, robot->group("arm"), gripper, linkPose(*robot, turned, gripper), seed, options);
+  ASSERT_TRUE(result.success());
+  // Near 3.28 (the forearm roll may take some of the turn), not at -3.0, six radians back.
+  EXPECT_LT(std::abs(result.solutions[0][wrist] - seed[wrist]), 0.5);
+}
+
 TEST(InverseKinematics, SameSeedSameSolutions) {
   const auto robot = test::fetch();
   const int gripper = robot->linkIndex("gripper_link");
