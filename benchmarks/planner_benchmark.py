@@ -4,8 +4,8 @@ For each scene and seed, the query runs once per configuration, the configuratio
 that they share the machine's state: the paper's loop with one TrajOpt thread (the defaults), the
 same loop with --workers threads (the same answers: the outer iterations that cannot affect each
 other run side by side, and the refinements behind them), and at least --workers grasps per
-commitment check (`batch`, beyond the paper: other answers). Prints one table of success, mean cost and median time per configuration, and
-each configuration's median time against the defaults'.
+commitment check (`batch`, beyond the paper: other answers). Prints one table of success, mean
+cost and median time per configuration, and each configuration's median time against the defaults'.
 
     python benchmarks/planner_benchmark.py [--seeds 20] [--workers 2]
 """

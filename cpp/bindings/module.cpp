@@ -197,6 +197,8 @@ PYBIND11_MODULE(_core, core) {
       .def("inCollision", &CollisionModel::inCollision, py::arg("q"), py::call_guard<py::gil_scoped_release>())
       .def("signedDistances", &CollisionModel::signedDistances, py::arg("q"), py::arg("cutoff"),
            py::arg("with_gradients") = true, py::call_guard<py::gil_scoped_release>())
+      .def("pairDistances", &CollisionModel::pairDistances, py::arg("q"), py::arg("pairs"),
+           py::call_guard<py::gil_scoped_release>())
       .def("minimumDistance", &CollisionModel::minimumDistance, py::arg("q"), py::arg("cutoff") = 1.0,
            py::call_guard<py::gil_scoped_release>())
       .def("inCollisionBatch", &CollisionModel::inCollisionBatch, py::arg("trajectory"),

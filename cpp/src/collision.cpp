@@ -487,6 +487,37 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
   return distances;
 }
 
+std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, const std::vector<int>& pairs) const {
+  const int count = pairCount();
+  for (int pair : pairs) {
+    if (pair < 0 || pair >= count) {
+      throw InvalidInput("pairDistances", "pairs",
+                         "index " + std::to_string(pair) + " is not in [0, " + std::to_string(count) + ")");
+    }
+  }
+  const auto poses = linkPoses(*robot_, q);
+  auto placedPose = [&](int primitive) {
+    return toFcl(poses[impl_->primitives[primitive].link] * impl_->primitives[primitive].local);
+  };
+  const int objects = static_cast<int>(impl_->obstacles.size());
+  const int first_self_pair = static_cast<int>(impl_->primitives.size()) * objects;
+  std::vector<double> distances;
+  distances.reserve(pairs.size());
+  Eigen::Vector3d point, other_point;
+  for (int pair : pairs) {
+    if (pair < first_self_pair) {
+      const auto& obstacle = impl_->obstacles[pair % objects];
+      distances.push_back(signedDistance(*impl_->primitives[pair / objects].geometry, placedPose(pair / objects),
+                                         *obstacle.geometry, obstacle.pose, point, other_point));
+    } else {
+      const auto [a, b] = impl_->self_pairs[pair - first_self_pair];
+      distances.push_back(signedDistance(*impl_->primitives[a].geometry, placedPose(a), *impl_->primitives[b].geometry,
+                                         placedPose(b), point, other_point));
+    }
+  }
+  return distances;
+}
+
 double CollisionModel::minimumDistance(const Eigen::VectorXd& q, double cutoff) const {
   double minimum = cutoff;
   for (const auto& entry : signedDistances(q, cutoff, false)) minimum = std::min(minimum, entry.distance);

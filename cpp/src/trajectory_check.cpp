@@ -44,44 +44,69 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
   }
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
     const Eigen::VectorXd start = trajectory.row(row).transpose();
-    const Eigen::VectorXd motion = row + 1 < trajectory.rows()
-                                       ? Eigen::VectorXd(trajectory.row(row + 1).transpose() - start)
-                                       : Eigen::VectorXd::Zero(robot.dof());
+    const bool last = row + 1 == trajectory.rows();
+    const Eigen::VectorXd motion =
+        last ? Eigen::VectorXd::Zero(robot.dof()) : Eigen::VectorXd(trajectory.row(row + 1).transpose() - start);
     // How far each link can move over the whole segment; obstacles stay put, self pairs add up.
     const Eigen::VectorXd bounds = model.linkMotionBounds(motion);
     const double largest = bounds.maxCoeff();
-    // The fraction of the rest of the segment that is safe from configuration q: no pair can
-    // close its gap before it (pairs beyond the cutoff are at least the cutoff apart).
-    auto safeFraction = [&](const Eigen::VectorXd& q, double& closest) {
-      ++result.queries;
-      closest = options.query_cutoff;
-      double fraction = largest > 0.0 ? options.query_cutoff / (2.0 * largest) : INFINITY;
-      for (const auto& entry : model.signedDistances(q, options.query_cutoff, false)) {
-        closest = std::min(closest, entry.distance);
-        const double closing = bounds[entry.link] + (entry.other_link >= 0 ? bounds[entry.other_link] : 0.0);
-        if (closing > 0.0) fraction = std::min(fraction, entry.distance / closing);
-      }
-      result.min_clearance = std::min(result.min_clearance, closest);
-      return fraction;
+    // Each pair within the cutoff is certified from where it was last measured until it could have
+    // closed its gap (0.999 of the way, for rounding); the other pairs, at least the cutoff apart at
+    // the last full query, until any pair could have closed the cutoff. Only a pair whose
+    // certificate runs out is measured again, and all pairs when theirs does.
+    struct Tracked {
+      int pair;
+      double closing;  // bound on how fast (m per unit of the segment) its gap can close
+      double until;    // certified collision-free up to this fraction of the segment
     };
-    double closest = 0.0;
-    double step = safeFraction(start, closest);
-    if (closest < options.min_clearance) {
+    std::vector<Tracked> tracked;
+    double rest_until = 0.0;
+    auto certify = [&](Tracked& entry, double t, double distance) {
+      result.min_clearance = std::min(result.min_clearance, distance);
+      entry.until = entry.closing > 0.0 ? t + 0.999 * distance / entry.closing : INFINITY;
+      return distance >= options.min_clearance;
+    };
+    auto queryAll = [&](double t) {
+      ++result.queries;
+      tracked.clear();
+      rest_until = largest > 0.0 ? t + 0.999 * options.query_cutoff / (2.0 * largest) : INFINITY;
+      bool clear = true;
+      for (const auto& entry : model.signedDistances(start + t * motion, options.query_cutoff, false)) {
+        const double closing = bounds[entry.link] + (entry.other_link >= 0 ? bounds[entry.other_link] : 0.0);
+        tracked.push_back({entry.pair, closing, 0.0});
+        clear &= certify(tracked.back(), t, entry.distance);
+      }
+      return clear;
+    };
+    if (!queryAll(0.0)) {
       return fail(static_cast<int>(row), "waypoint " + std::to_string(row) + " is in collision");
     }
-    if (row + 1 == trajectory.rows()) break;
-    double t = 0.0;
-    int queries = 0;
-    while (t + step < 1.0) {
-      t += 0.999 * step;
-      step = safeFraction(start + t * motion, closest);
-      if (closest < options.min_clearance) {
-        return fail(static_cast<int>(row),
-                    "collision between waypoints " + std::to_string(row) + " and " + std::to_string(row + 1));
-      }
-      if (++queries > options.max_queries_per_segment) {
+    if (last) break;
+    std::vector<int> due;  // indices into tracked
+    std::vector<int> due_pairs;
+    for (int queries = 1;; ++queries) {
+      double t = rest_until;
+      for (const auto& entry : tracked) t = std::min(t, entry.until);
+      if (t >= 1.0) break;
+      if (queries > options.max_queries_per_segment) {
         return fail(static_cast<int>(row), "clearance too small to certify between waypoints " + std::to_string(row) +
                                                " and " + std::to_string(row + 1));
+      }
+      bool clear = true;
+      if (t == rest_until) {
+        clear = queryAll(t);
+      } else {
+        ++result.queries;
+        due.clear(), due_pairs.clear();
+        for (std::size_t k = 0; k < tracked.size(); ++k) {
+          if (tracked[k].until <= t) due.push_back(static_cast<int>(k)), due_pairs.push_back(tracked[k].pair);
+        }
+        const std::vector<double> distances = model.pairDistances(start + t * motion, due_pairs);
+        for (std::size_t k = 0; k < due.size(); ++k) clear &= certify(tracked[due[k]], t, distances[k]);
+      }
+      if (!clear) {
+        return fail(static_cast<int>(row),
+                    "collision between waypoints " + std::to_string(row) + " and " + std::to_string(row + 1));
       }
     }
   }

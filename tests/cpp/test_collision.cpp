@@ -213,6 +213,33 @@ TEST(CollisionModel, BatchEqualsSingleQueries) {
   }
 }
 
+TEST(CollisionModel, PairDistancesAreThoseOfSignedDistances) {
+  const auto robot = test::fetch();
+  WorldObject shelf{"shelf", Shape::box(0.4, 1.0, 0.02), Eigen::Isometry3d::Identity()};
+  shelf.pose.translation() = Eigen::Vector3d(0.8, 0.0, 1.0);
+  WorldObject can{"can", Shape::cylinder(0.04, 0.15), Eigen::Isometry3d::Identity()};
+  can.pose.translation() = Eigen::Vector3d(0.7, 0.2, 0.8);
+  const CollisionModel model(robot, {shelf, can});
+  std::mt19937_64 generator(9);
+  int compared = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    std::vector<int> pairs;
+    std::vector<double> expected;
+    for (const auto& entry : model.signedDistances(q, 0.3, false)) {
+      pairs.push_back(entry.pair), expected.push_back(entry.distance);
+    }
+    const std::vector<double> distances = model.pairDistances(q, pairs);
+    ASSERT_EQ(distances.size(), pairs.size());
+    for (std::size_t k = 0; k < pairs.size(); ++k) EXPECT_EQ(distances[k], expected[k]) << "pair " << pairs[k];
+    compared += static_cast<int>(pairs.size());
+  }
+  EXPECT_GT(compared, 100);
+  const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
+  EXPECT_THROW(model.pairDistances(tuck, {model.pairCount()}), InvalidInput);
+  EXPECT_THROW(model.pairDistances(tuck, {-1}), InvalidInput);
+}
+
 TEST(CollisionModel, RejectsDuplicateIdsAndBadShapes) {
   WorldObject a{"a", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
   EXPECT_THROW(CollisionModel(test::slider(), {a, a}), InvalidInput);

@@ -23,6 +23,47 @@ TEST(TrajectoryCheck, ThinWallBetweenWaypointsIsCaught) {
   EXPECT_TRUE(checkTrajectory(open, trajectory).valid);
 }
 
+TEST(TrajectoryCheck, ACertifiedSegmentIsCollisionFreeAtEverySample) {
+  // Fetch reaching among a thin board, a box and a thin post: segments that start and end
+  // collision-free, some passing through an obstacle on the way. A certified one must be free at
+  // 1,000 samples; one whose samples collide must be rejected.
+  const auto robot = test::fetch();
+  WorldObject board{"board", Shape::box(0.4, 1.0, 0.004), Eigen::Isometry3d::Identity()};
+  board.pose.translation() = Eigen::Vector3d(0.75, 0.0, 0.9);
+  WorldObject box{"box", Shape::box(0.1, 0.1, 0.1), Eigen::Isometry3d::Identity()};
+  box.pose.translation() = Eigen::Vector3d(0.6, 0.3, 1.1);
+  WorldObject post{"post", Shape::cylinder(0.005, 0.6), Eigen::Isometry3d::Identity()};
+  post.pose.translation() = Eigen::Vector3d(0.55, -0.25, 1.2);
+  const CollisionModel model(robot, {board, box, post});
+  const auto& joints = robot->group("arm_with_torso");
+  std::mt19937_64 generator(4);
+  std::normal_distribution<double> step(0.0, 0.4);
+  int certified = 0, rejected_between = 0;
+  for (int trial = 0; certified < 40 || rejected_between < 10; ++trial) {
+    ASSERT_LT(trial, 20000) << certified << " certified, " << rejected_between << " rejected";
+    const Eigen::VectorXd a = test::randomConfiguration(*robot, generator);
+    Eigen::VectorXd b = a;
+    for (int joint : joints) b[joint] += step(generator);
+    if (!robot->withinLimits(b) || model.inCollision(a) || model.inCollision(b)) continue;
+    if (model.minimumDistance(a, 0.2) >= 0.2) continue;  // keep segments that start near an obstacle
+    Eigen::MatrixXd segment(2, robot->dof());
+    segment.row(0) = a.transpose(), segment.row(1) = b.transpose();
+    bool sampled_free = true;
+    for (int i = 1; i < 1000 && sampled_free; ++i) sampled_free = !model.inCollision(a + (b - a) * (i / 1000.0));
+    // With a cutoff beyond the scene, every pair is tracked: its own certificate sets each step.
+    TrajectoryCheckOptions wide;
+    wide.query_cutoff = 10.0;
+    const TrajectoryCheck check = checkTrajectory(model, segment, trial % 2 == 0 ? TrajectoryCheckOptions{} : wide);
+    if (check.valid) {
+      EXPECT_TRUE(sampled_free) << "trial " << trial << ": certified, but a sample collides";
+      ++certified;
+    } else if (!sampled_free) {
+      EXPECT_NE(check.reason.find("between waypoints 0 and 1"), std::string::npos) << check.reason;
+      ++rejected_between;
+    }
+  }
+}
+
 TEST(TrajectoryCheck, LimitsAreChecked) {
   const CollisionModel model(test::slider(), {});
   Eigen::MatrixXd trajectory(2, 1);

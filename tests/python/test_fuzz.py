@@ -739,6 +739,9 @@ def test_collision_queries(q, cutoff, gradients):
         "minimumDistance", lambda v: MODEL.minimumDistance(v, cutoff), q, valid=valid_q and finite_cutoff
     )
     same_as_float_copy("motionBound", MODEL.motionBound, q, valid=vector_of(q, FETCH.dof, sys.float_info.max))
+    same_as_float_copy("pairDistances", lambda v: MODEL.pairDistances(v, [0, MODEL.pairCount() - 1]), q, valid=valid_q)
+    for pair in (-1, MODEL.pairCount()):
+        assert_rejected(attempt("pairDistances", MODEL.pairDistances, BOX_TABLE.start, [pair]), "pairs")
     if not finite_cutoff:
         assert_rejected(attempt("signedDistances", MODEL.signedDistances, BOX_TABLE.start, cutoff), "cutoff")
 

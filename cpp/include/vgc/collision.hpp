@@ -65,6 +65,9 @@ class CollisionModel {
   /// @brief All robot/obstacle and non-allowed self pairs closer than `cutoff` (m, >= 0), with gradients.
   std::vector<SignedDistance> signedDistances(const Eigen::VectorXd& q, double cutoff,
                                               bool with_gradients = true) const;
+  /// @brief The signed distances (m) of the given pairs (SignedDistance::pair indices) at `q`, whatever
+  /// their distance: what signedDistances reports for them, without the other pairs' queries.
+  std::vector<double> pairDistances(const Eigen::VectorXd& q, const std::vector<int>& pairs) const;
   /// @brief The smallest signed distance over all pairs, or `cutoff` when none is closer.
   double minimumDistance(const Eigen::VectorXd& q, double cutoff = 1.0) const;
   /// @brief inCollision for each row of `trajectory` (waypoints x dof).

@@ -23,15 +23,16 @@ struct TrajectoryCheck {
   std::string reason;          ///< Why not, when invalid.
   int segment = -1;            ///< First failing segment (waypoint index of its start), or -1.
   double min_clearance = 0.0;  ///< Smallest clearance (m) seen at the queried configurations (capped at the cutoff).
-  int queries = 0;             ///< Distance queries made.
+  int queries = 0;             ///< Distance queries made (of every pair within the cutoff, or of the pairs due).
 };
 
 /// @brief Checks a trajectory (waypoints x dof, full configurations, joint-space straight segments).
 ///
-/// Conservative advancement: from each queried configuration, the next query is placed where no
-/// pair can yet have closed its gap, by CollisionModel::linkMotionBounds (a link/obstacle pair
-/// closes by at most the link's bound, a self pair by both links' bounds). The check cannot miss
-/// a thin obstacle between waypoints.
+/// Conservative advancement, pair by pair: a pair measured with gap d is clear for d / (its closing
+/// bound) of the segment, by CollisionModel::linkMotionBounds (a link/obstacle pair closes by at
+/// most the link's bound, a self pair by both links' bounds). Only a pair whose certificate runs out
+/// is measured again; the pairs beyond the cutoff, when any of them could have closed it. The check
+/// cannot miss a thin obstacle between waypoints.
 TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::MatrixXd& trajectory,
                                 const TrajectoryCheckOptions& options = {});
 
