@@ -186,12 +186,20 @@ def collision_free_ik(
     scene: Scene, joints: list, link: int, pose: np.ndarray, start: np.ndarray, seed: int, time_limit: float
 ) -> list[np.ndarray]:
     """Group configurations that put `link` at `pose` without any collision (IK seeded with
-    `seed`, at most 0.5 s or `time_limit`)."""
+    `seed`, at most 0.5 s or `time_limit`), continuous joints in [-pi, pi]: RRT-Connect's goals."""
     ik = _core.IkOptions()
     ik.seed = seed
     ik.time_limit = min(0.5, max(time_limit, 1e-3))
     solutions = _core.solveIk(scene.robot, joints, link, pose, start, ik).solutions
-    return [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
+    goals = [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
+    # IK gives a continuous joint the angle nearest its start. RRT-Connect's space does not wrap: it
+    # samples such a joint in [-pi, pi], and a goal outside widens the box it samples (on Box Shelf,
+    # 41 of 50 RRT-Connect baseline queries solved instead of 46), so its goals take the angle there.
+    for k, joint in enumerate(joints):
+        if scene.robot.joints[joint].type == _core.JointType.Continuous:
+            for goal in goals:
+                goal[k] = math.remainder(goal[k], 2 * math.pi)
+    return goals
 
 
 def _rrt_options(seed: int, time_limit: float, waypoints: int, max_samples: int) -> _core.RrtConnectOptions:

@@ -13,7 +13,8 @@ import vgc
 from reference import mesh_penetrations
 from test_recording import read
 from vgc import _core
-from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, _PriorityPool, plan, planner_options
+from vgc.grasps import GraspOptions, GraspSampler, scene_gripper
+from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, _PriorityPool, collision_free_ik, plan, planner_options
 from vgc.recording import Recording
 
 SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
@@ -473,3 +474,27 @@ def test_no_method_reports_an_invalid_success_on_random_scenes(shared, tmp_path)
 def test_no_method_reports_an_invalid_success_on_many_random_scenes(shared, tmp_path):
     kinds_and_seeds = [(kind, seed) for seed in range(100, 110) for kind in ("table", "shelf")]
     assert validity_sweep(shared, tmp_path, kinds_and_seeds) >= 20
+
+
+def test_rrt_connect_goals_take_continuous_joints_in_its_sampling_box():
+    """Box Shelf starts with the forearm roll at 1.85: IK turns continuous joints the short way from
+    there, and RRT-Connect's goals take the equivalent angles in [-pi, pi], where it samples."""
+    scene = vgc.load_scene("box_shelf")
+    joints = list(scene.robot.group(scene.group))
+    link = scene.robot.linkIndex("gripper_link")
+    continuous = [k for k, j in enumerate(joints) if scene.robot.joints[j].type == _core.JointType.Continuous]
+    sampler = GraspSampler(scene, scene.target, scene_gripper(scene), GraspOptions())
+    rng = np.random.default_rng(0)
+    found = 0
+    for _ in range(200):
+        if found >= 10:
+            break
+        pose = sampler.sample(rng).pose
+        for goal in collision_free_ik(scene, joints, link, pose, scene.start, 0, 1.0):
+            assert np.all(np.abs(goal[continuous]) <= np.pi)
+            full = scene.start.copy()
+            full[joints] = goal
+            np.testing.assert_allclose(_core.linkPose(scene.robot, full, link), pose, atol=2e-3)
+            assert not scene.collision_model.inCollision(full)
+            found += 1
+    assert found >= 10
