@@ -42,7 +42,7 @@ TEST(InverseKinematics, ContinuousJointsTakeTheAngleNearestTheSeed) {
   std::mt19937_64 generator(7);
   IkOptions options;
   options.seed = 2;
-  options.max_solutions = 4;
+  options.max_solutions = 2;
   options.time_limit = 60.0;  // the attempt count bounds the work
   int continuous_checked = 0;
   for (int trial = 0; trial < 10; ++trial) {

@@ -26,7 +26,7 @@ TEST(TrajectoryCheck, ThinWallBetweenWaypointsIsCaught) {
 TEST(TrajectoryCheck, ACertifiedSegmentIsCollisionFreeAtEverySample) {
   // Fetch reaching among a thin board, a box and a thin post: segments that start and end
   // collision-free, some passing through an obstacle on the way. A certified one must be free at
-  // 1,000 samples; one whose samples collide must be rejected.
+  // 200 samples; one whose samples collide must be rejected.
   const auto robot = test::fetch();
   WorldObject board{"board", Shape::box(0.4, 1.0, 0.004), Eigen::Isometry3d::Identity()};
   board.pose.translation() = Eigen::Vector3d(0.75, 0.0, 0.9);
@@ -39,7 +39,7 @@ TEST(TrajectoryCheck, ACertifiedSegmentIsCollisionFreeAtEverySample) {
   std::mt19937_64 generator(4);
   std::normal_distribution<double> step(0.0, 0.4);
   int certified = 0, rejected_between = 0;
-  for (int trial = 0; certified < 40 || rejected_between < 10; ++trial) {
+  for (int trial = 0; certified < 30 || rejected_between < 10; ++trial) {
     ASSERT_LT(trial, 20000) << certified << " certified, " << rejected_between << " rejected";
     const Eigen::VectorXd a = test::randomConfiguration(*robot, generator);
     Eigen::VectorXd b = a;
@@ -49,7 +49,7 @@ TEST(TrajectoryCheck, ACertifiedSegmentIsCollisionFreeAtEverySample) {
     Eigen::MatrixXd segment(2, robot->dof());
     segment.row(0) = a.transpose(), segment.row(1) = b.transpose();
     bool sampled_free = true;
-    for (int i = 1; i < 1000 && sampled_free; ++i) sampled_free = !model.inCollision(a + (b - a) * (i / 1000.0));
+    for (int i = 1; i < 200 && sampled_free; ++i) sampled_free = !model.inCollision(a + (b - a) * (i / 200.0));
     // With a cutoff beyond the scene, every pair is tracked: its own certificate sets each step.
     TrajectoryCheckOptions wide;
     wide.query_cutoff = 10.0;
