@@ -195,10 +195,9 @@ def collision_free_ik(
     # IK gives a continuous joint the angle nearest its start. RRT-Connect's space does not wrap: it
     # samples such a joint in [-pi, pi], and a goal outside widens the box it samples (on Box Shelf,
     # 41 of 50 RRT-Connect baseline queries solved instead of 46), so its goals take the angle there.
-    for k, joint in enumerate(joints):
-        if scene.robot.joints[joint].type == _core.JointType.Continuous:
-            for goal in goals:
-                goal[k] = math.remainder(goal[k], 2 * math.pi)
+    continuous = [k for k, j in enumerate(joints) if scene.robot.joints[j].type == _core.JointType.Continuous]
+    for goal in goals:
+        goal[continuous] = [math.remainder(angle, 2 * math.pi) for angle in goal[continuous]]
     return goals
 
 

@@ -49,9 +49,9 @@ ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int
 /// @brief Finds configurations placing `link` at `target` (base frame) by moving only `joints`.
 ///
 /// Joints outside `joints` keep their values from `seed_configuration`, which also starts the
-/// first attempt. A continuous joint's value is the angle nearest its value in `seed_configuration`
-/// (within pi of it), so a trajectory from there turns it the short way. A target outside reachBall (by more
-/// than the position tolerance) fails at once.
+/// first attempt. A continuous joint's value is the angle nearest its value in
+/// `seed_configuration` (within pi of it), so a trajectory from there turns it the short way. A
+/// target outside reachBall (by more than the position tolerance) fails at once.
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options = {});
 
