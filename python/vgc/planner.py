@@ -54,6 +54,7 @@ class PlannerOptions:
     grasp_draws: int = 100  # Draws per sampled grasp: one TrajOpt rejects before optimising is redrawn (1: the paper).
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
+    refine_both: int = 4  # Ours: after this many grasps refined both ways, only the way with the cheapest candidate.
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
     refine_loose: bool = True  # Ours: with no candidate after MaxIters, refine the successes found at mu > mu_max.
     stop_final_runs_early: bool = True  # Ours: once nothing more can be committed, outer runs stop within mu_max.
@@ -80,6 +81,7 @@ class PlannerOptions:
             "grasp_draws": 1 <= self.grasp_draws <= 1000,
             "initialisation": self.initialisation in INITIALISATIONS,
             "rrt_fallback": 0 <= self.rrt_fallback <= 10**6,
+            "refine_both": 1 <= self.refine_both <= 10**6,
         }
         for name, ok in checks.items():
             if not ok:
@@ -619,6 +621,7 @@ def _ours(query: _Query):
     limit = int(np.floor(options.max_committed * options.waypoints))
     pending, refinements = [], []
     loose = []  # successes at mu > mu_max, with the committed waypoints and the state they had
+    ways = None  # the refinement ways of later grasps, once decided (_refinement_ways)
     iteration = 0
     while iteration < options.max_iterations and query.remaining() > 0:
         at_mu_max = mu <= options.mu_max * (1 + 1e-9)
@@ -643,7 +646,8 @@ def _ours(query: _Query):
                 entry = (k, draws.grasp, result, draws.refine_seed)
                 pending.append(entry)
                 if at_mu_max:  # nothing later depends on a refinement but the final choice
-                    refinements += _refine(query, [entry], committed, rrt, state)
+                    ways = ways or _refinement_ways(query, refinements)
+                    refinements += _refine(query, [entry], committed, rrt, state, ways or BOTH_WAYS)
                 else:
                     loose.append((entry, committed, state))
             # Straight lines that keep failing meet obstacles they cannot leave (a cage, a deep box):
@@ -672,39 +676,86 @@ def _ours(query: _Query):
         # paths, docs/grasps.md).
         late = []
         for entry, committed_then, state in loose:
-            late += _refine(query, [entry], committed_then, rrt, state)
+            late += _refine(query, [entry], committed_then, rrt, state, BOTH_WAYS)
         candidates = _candidates(query, late)
     best = min(candidates, key=lambda entry: entry[0].cost) if candidates else None
     return _best_or_failure(query, best)
 
 
-def _refine(query: _Query, entries: list, committed: np.ndarray, rrt: bool, state: dict) -> list:
+@dataclass(frozen=True)
+class _Refinement:
+    """A submitted refinement: the outer iteration and grasp it refines, the state logged with it,
+    its place in the log, the way it starts (afresh, or from the committed waypoints), and its run."""
+
+    iteration: int
+    grasp: Grasp
+    state: dict
+    place: int
+    afresh: bool
+    future: Future
+
+
+BOTH_WAYS = (False, True)  # refinement ways: from the committed waypoints (False), afresh (True)
+
+
+def _refine(query: _Query, entries: list, committed: np.ndarray, rrt: bool, state: dict, ways: tuple) -> list:
     """Submits the refinements of successful outer runs (iteration, grasp, outcome, refine seed):
     the committed waypoints joined to each solution, optimised over the whole horizon at mu_max,
-    and with refine_from_start the same grasp afresh from the start. Returns what _candidates
-    collects."""
+    and with refine_from_start (way True in `ways`) the same grasp afresh from the start. Returns
+    what _candidates collects."""
     options = query.options
     full = (options.mu_max, options.waypoints)
-    runs = [
-        (entry, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
-        for entry in entries
-    ]
-    if options.refine_from_start and len(committed) > 1:  # with nothing committed the outer run was that
-        afresh = [_Run(committed[0], grasp.pose, None, *full, seed if rrt else None) for _, grasp, _, seed in entries]
-        runs += list(zip(entries, afresh, strict=True))
-    return [(entry[0], entry[1], state, query.reserve(), query.submit(run)) for entry, run in runs]
+    afresh = options.refine_from_start and len(committed) > 1  # with nothing committed the outer run was that
+    runs = []
+    if False in ways or not afresh:
+        runs += [
+            (entry, False, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
+            for entry in entries
+        ]
+    if afresh and True in ways:
+        runs += [
+            (entry, True, _Run(committed[0], entry[1].pose, None, *full, entry[3] if rrt else None))
+            for entry in entries
+        ]
+    return [_Refinement(entry[0], entry[1], state, query.reserve(), way, query.submit(run)) for entry, way, run in runs]
+
+
+def _refinement_ways(query: _Query, refinements: list) -> tuple | None:
+    """The ways to refine later grasps, once `refine_both` grasps have been refined both ways: the
+    one of the two that gave the cheapest candidate among them. None (both ways) before, or while
+    neither has given one. In each of the paper's scenes one way gives nearly every answer (afresh
+    on Box Shelf, where the committed waypoints lead out of the shelf the costly way; from them on
+    Box Table), and the other way's refinements cost as much time again (docs/grasps.md).
+
+    It waits for those refinements: the decision depends on no worker's timing."""
+    by_iteration = {}
+    for refinement in refinements:
+        by_iteration.setdefault(refinement.iteration, []).append(refinement)
+    pairs = [pair for pair in by_iteration.values() if len(pair) == 2]
+    if len(pairs) < query.options.refine_both:
+        return None
+    cheapest = {}
+    for refinement in (r for pair in pairs for r in pair):
+        outcome = refinement.future.result()
+        if outcome.success:
+            cheapest[refinement.afresh] = min(cheapest.get(refinement.afresh, math.inf), outcome.cost)
+    if not cheapest or len(set(cheapest.values())) < len(cheapest):
+        return None
+    return (min(cheapest, key=cheapest.get),)
 
 
 def _candidates(query: _Query, refinements: list) -> list:
     """The valid refinements (outcome, grasp), each logged at its place, in the order submitted."""
     candidates = []
-    for iteration, grasp, state, place, future in refinements:
-        refined = future.result()
-        query.log(iteration, "refinement", grasp, refined, at=place, **state)
+    for refinement in refinements:
+        refined = refinement.future.result()
+        query.log(
+            refinement.iteration, "refinement", refinement.grasp, refined, at=refinement.place, **refinement.state
+        )
         if refined.success:
-            candidates.append((refined, grasp))
+            candidates.append((refined, refinement.grasp))
             if query.recording is not None:
-                query.recording.log_candidate(iteration, refined.trajectory, refined.cost)
+                query.recording.log_candidate(refinement.iteration, refined.trajectory, refined.cost)
     return candidates
 
 

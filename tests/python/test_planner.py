@@ -91,10 +91,36 @@ def test_commitment_follows_the_papers_schedule(ours, name):
     assert len(outer) == options.max_iterations
     best = min((r["cost"] for r in refinements if r["success"]), default=None)
     assert result.cost == pytest.approx(best)
-    # Each grasp refined at mu_max is refined twice: from the committed waypoints and afresh.
-    refined = [r for r in outer if r["success"] and r["mu"] <= options.mu_max * (1 + 1e-12)]
-    for initial in ("given", "straight"):
-        assert [r["iteration"] for r in refinements if r["initial"] == initial] == [r["iteration"] for r in refined]
+    # Each grasp refined at mu_max is refined from the committed waypoints and afresh, until
+    # refine_both grasps have been; then only the way that gave the cheapest candidate among them.
+    refined = [r["iteration"] for r in outer if r["success"] and r["mu"] <= options.mu_max * (1 + 1e-12)]
+    assert sorted({r["iteration"] for r in refinements}) == refined
+    assert_refinement_ways(refinements, options.refine_both)
+
+
+def assert_refinement_ways(refinements, refine_both):
+    """Grasps are refined both ways (from the committed waypoints: initial "given"; afresh:
+    otherwise) until `refine_both` of them have been and one way holds the cheapest candidate
+    among those; every later grasp only that way."""
+    ways = {}
+    for run in refinements:
+        ways.setdefault(run["iteration"], {})[run["initial"] == "given"] = run
+    chosen, pairs = None, []
+    for iteration, runs in sorted(ways.items()):
+        if chosen is None and len(pairs) >= refine_both:
+            costs = {}
+            for pair in pairs:
+                for committed, run in pair.items():
+                    if run["success"]:
+                        costs[committed] = min(costs.get(committed, np.inf), run["cost"])
+            if costs and len(set(costs.values())) == len(costs):
+                chosen = min(costs, key=costs.get)
+        if chosen is None:
+            assert set(runs) == {True, False}, f"iteration {iteration}: refined both ways"
+            pairs.append(runs)
+        else:
+            assert set(runs) == {chosen}, f"iteration {iteration}: refined only the chosen way"
+    return chosen
 
 
 @pytest.mark.parametrize("name", SCENES)
@@ -392,6 +418,24 @@ def test_a_plan_is_recorded_step_by_step(tmp_path):
     grasps = {entity for entity in columns if entity.startswith("/grasps/")}
     assert len(grasps) == PlannerOptions().max_iterations
     assert "/motion/robot" in " ".join(columns) and "/result/path" in columns
+
+
+def test_refinements_go_on_the_way_that_gave_the_cheapest_candidate():
+    """After one grasp refined both ways, later grasps are refined only the way that gave its
+    cheaper candidate; with refine_both beyond the iterations, every grasp both ways, and the
+    answer is the cheapest of a superset of candidates."""
+    scene = vgc.load_scene("box_shelf")
+    options = {"max_iterations": 8}
+    raced = plan(scene, method="ours", seed=1, options=planner_options(refine_both=1, **options))
+    both = plan(scene, method="ours", seed=1, options=planner_options(refine_both=10**6, **options))
+    refined = [[r for r in result.details["iterations"] if r["kind"] == "refinement"] for result in (raced, both)]
+    assert assert_refinement_ways(refined[0], 1) is not None
+    assert assert_refinement_ways(refined[1], 10**6) is None
+    assert len(refined[1]) > len(refined[0])
+    # The loops are the same up to the refinements: those both runs made are the same runs.
+    shared_runs = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in refined[0]]
+    assert all(run in [{k: v for k, v in r.items() if k != "solve_time_s"} for r in refined[1]] for run in shared_runs)
+    assert raced.cost >= both.cost - 1e-12
 
 
 @pytest.mark.parametrize("batch", [1, 2])
