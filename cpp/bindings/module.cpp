@@ -290,6 +290,8 @@ PYBIND11_MODULE(_core, core) {
       .def_readonly("constraint_violation", &TrajOptResult::constraint_violation)
       .def_readonly("dense_check_passed", &TrajOptResult::dense_check_passed);
 
+  m.def("poseGoalClash", &poseGoalClash, py::arg("model"), py::arg("start"), py::arg("goal"), py::arg("tolerance"),
+        py::arg("options") = TrajOptOptions());
   m.def("solveTrajOpt", &solveTrajOpt, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goal"),
         py::arg("initial_trajectory"), py::arg("tolerance"), py::arg("waypoints"),
         py::arg("options") = TrajOptOptions(), py::call_guard<py::gil_scoped_release>());

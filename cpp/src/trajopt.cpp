@@ -101,10 +101,10 @@ std::vector<Sample> makeSamples(int n, const std::vector<int>& steps) {
   return samples;
 }
 
-/// Why a pose goal cannot be met, or empty: the links rigidly attached to the goal link have known
-/// poses at the goal, so an obstacle they hit there rules the goal out before any optimisation.
-std::string goalPoseClash(const CollisionModel& model, const Eigen::VectorXd& start, const TrajOptGoal& goal,
-                          const TrajOptOptions& options, double tolerance) {
+/// The links rigidly attached to the goal link have known poses at the goal, so an obstacle they hit
+/// there rules the goal out before any optimisation (inputs already checked).
+std::string goalLinksClash(const CollisionModel& model, const Eigen::VectorXd& start, const TrajOptGoal& goal,
+                           const TrajOptOptions& options, double tolerance) {
   const RobotModel& robot = model.robot();
   const auto& links = robot.links();
   std::vector<int> component(links.size());
@@ -207,6 +207,18 @@ double trajectoryCost(const Eigen::MatrixXd& trajectory, const CostWeights& weig
   return cost;
 }
 
+std::string poseGoalClash(const CollisionModel& model, const Eigen::VectorXd& start, const TrajOptGoal& goal,
+                          double tolerance, const TrajOptOptions& options) {
+  model.robot().checkConfiguration(start, "start");
+  if (goal.kind != TrajOptGoal::Kind::Pose) throw InvalidInput("poseGoalClash", "goal", "must be a pose goal");
+  model.robot().checkLink(goal.link, "poseGoalClash", "goal.link");
+  validatePose(goal.pose, "poseGoalClash", "goal.pose");
+  if (!std::isfinite(tolerance) || tolerance <= 0.0)
+    throw InvalidInput("poseGoalClash", "tolerance", "must be positive");
+  checkOptions(options, static_cast<int>(model.objects().size()));
+  return goalLinksClash(model, start, goal, options, tolerance);
+}
+
 TrajOptGoal TrajOptGoal::jointGoal(const Eigen::VectorXd& joints) {
   TrajOptGoal goal;
   goal.kind = Kind::Joints;
@@ -284,7 +296,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     }
   }
   if (goal.kind == TrajOptGoal::Kind::Pose) {
-    const std::string clash = goalPoseClash(model, start, goal, options, tolerance);
+    const std::string clash = goalLinksClash(model, start, goal, options, tolerance);
     if (!clash.empty()) {
       result.status = "invalid_goal";
       result.message = clash;

@@ -136,19 +136,26 @@ class _Solver:
             return _Outcome(False, "time_limit", np.zeros((0, len(self.joints))), 0.0, 0, 0.0, 0.0)
         start = self.scene.start.copy()
         start[self.joints] = run.start_group
-        initial = run.initial
-        if initial is None and run.rrt_seed is not None:
-            initial = self.rrt_path(start, run, deadline)
-        source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
         options = _core.TrajOptOptions()
         options.safety_distance = self.options.safety_distance
         options.object_safety_distance = {self.target_index: 0.5 * self.clearance}
         options.max_iterations = self.options.trajopt_iterations
-        options.time_limit = max(deadline - time.time(), 1e-3)
         relaxed = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
         options.stop_at_tolerance = relaxed or not run.polish
         options.require_free_ik = run.redrawable
         goal = _core.TrajOptGoal.poseGoal(self.link, run.pose)
+        initial = run.initial
+        # A grasp whose gripper hits an obstacle is rejected by TrajOpt in microseconds: not after an
+        # IK search and an RRT-Connect search (on MotionBenchMaker's bookshelves, most draws).
+        model = self.scene.collision_model
+        if (
+            initial is None
+            and run.rrt_seed is not None
+            and not _core.poseGoalClash(model, start, goal, run.tolerance, options)
+        ):
+            initial = self.rrt_path(start, run, deadline)
+        source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
+        options.time_limit = max(deadline - time.time(), 1e-3)
         initial = np.zeros((0, 0)) if initial is None else initial
         result = _core.solveTrajOpt(
             self.scene.collision_model, self.joints, start, goal, initial, run.tolerance, run.waypoints, options

@@ -317,6 +317,18 @@ TEST(TrajOpt, PoseGoalInsideAnObstacleFailsBeforeOptimising) {
   EXPECT_EQ(result.status, "invalid_goal");
   EXPECT_EQ(result.iterations, 0);
   EXPECT_NE(result.message.find("block"), std::string::npos) << result.message;
+  // The same screen on its own: its reason is solveTrajOpt's message, and a goal beside the block
+  // (the gripper 30 cm off it, so no finger reaches it) passes.
+  const TrajOptGoal inside = TrajOptGoal::poseGoal(robot->linkIndex("gripper_link"), target);
+  EXPECT_EQ(poseGoalClash(model, robot->namedConfiguration("ready"), inside, 1e-3), result.message);
+  Eigen::Isometry3d beside = target;
+  beside.translation().z() += 0.4;
+  const TrajOptGoal clear = TrajOptGoal::poseGoal(robot->linkIndex("gripper_link"), beside);
+  EXPECT_EQ(poseGoalClash(model, robot->namedConfiguration("ready"), clear, 1e-3), "");
+  EXPECT_THROW(
+      poseGoalClash(model, robot->namedConfiguration("ready"), TrajOptGoal::jointGoal(Eigen::VectorXd()), 1e-3),
+      InvalidInput);
+  EXPECT_THROW(poseGoalClash(model, robot->namedConfiguration("ready"), inside, NAN), InvalidInput);
 }
 
 TEST(TrajOpt, OutOfRangeOptionsNameTheField) {

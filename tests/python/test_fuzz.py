@@ -967,6 +967,13 @@ def test_trajopt_pose_goal_and_initial_trajectory(link, pose, initial):
     )
     if not (is_link(link) and is_pose(pose)):
         assert_rejected(outcome)
+    clash = attempt("poseGoalClash", _core.poseGoalClash, MODEL, BOX_TABLE.start, goal, 1e-3, cheap_trajopt_options())
+    if is_link(link) and is_pose(pose):
+        assert isinstance(clash, str)
+        if not isinstance(outcome, VgcError):  # a malformed initial trajectory fails solveTrajOpt alone
+            assert (outcome.status == "invalid_goal") == bool(clash), (outcome.status, clash)
+    else:
+        assert_rejected(clash)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -319,6 +319,32 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     assert {r["initial"] for r in never.details["iterations"]} <= {"straight", "given"}
 
 
+def test_a_grasp_whose_gripper_hits_an_obstacle_gets_no_rrt_connect_search(monkeypatch):
+    """With RRT-Connect starts, a drawn grasp that TrajOpt rejects at once (invalid_goal: the gripper
+    in an obstacle) is screened before the IK and RRT-Connect searches of its initial trajectory."""
+    searched, outcomes = [], []
+    run, rrt_path = vgc.planner._Solver.run, vgc.planner._Solver.rrt_path
+
+    def record_run(self, task, deadline):
+        outcome = run(self, task, deadline)
+        outcomes.append((task.pose.tobytes(), outcome.status, task.initial is None and task.rrt_seed is not None))
+        return outcome
+
+    def record_search(self, start, task, deadline):
+        searched.append(task.pose.tobytes())
+        return rrt_path(self, start, task, deadline)
+
+    monkeypatch.setattr(vgc.planner._Solver, "run", record_run)
+    monkeypatch.setattr(vgc.planner._Solver, "rrt_path", record_search)
+    options = planner_options(initialisation="rrt_connect", max_iterations=2)
+    result = plan(vgc.load_scene("box_table"), method="ours", seed=0, options=options)
+    clashing = [pose for pose, status, from_rrt in outcomes if status == "invalid_goal" and from_rrt]
+    assert clashing and result.success
+    assert not set(clashing) & set(searched)
+    optimised = {pose for pose, status, from_rrt in outcomes if status not in REJECTED_GRASP and from_rrt}
+    assert optimised and optimised <= set(searched)
+
+
 def test_the_workers_take_outer_runs_first_and_drop_what_is_left():
     # Outer runs (priority 0) hold up every later iteration; refinements (1) only the final choice.
     taken = []

@@ -80,6 +80,13 @@ struct TrajOptResult {
   bool dense_check_passed = false;      ///< checkTrajectory passed (not run when time ran out beyond tolerance).
 };
 
+/// @brief Why no trajectory can reach the pose goal `goal` from `start`, or empty: the links rigidly
+/// attached to the goal link would hit an obstacle there (closer than their safety distance, less
+/// `tolerance`). solveTrajOpt rejects such a goal (status invalid_goal) before any IK or QP; this
+/// is the same screen, for a caller about to spend time on an initial trajectory.
+std::string poseGoalClash(const CollisionModel& model, const Eigen::VectorXd& start, const TrajOptGoal& goal,
+                          double tolerance, const TrajOptOptions& options = {});
+
 /// @brief Optimises a trajectory for the group `joints` from `start` (full configuration) to `goal`.
 ///
 /// The paper's five inputs: start, goal, initial trajectory (N x joints; empty: straight line
