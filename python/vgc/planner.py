@@ -157,9 +157,7 @@ class _Solver:
         source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
         options.time_limit = max(deadline - time.time(), 1e-3)
         initial = np.zeros((0, 0)) if initial is None else initial
-        result = _core.solveTrajOpt(
-            self.scene.collision_model, self.joints, start, goal, initial, run.tolerance, run.waypoints, options
-        )
+        result = _core.solveTrajOpt(model, self.joints, start, goal, initial, run.tolerance, run.waypoints, options)
         return _Outcome(
             bool(result.success),
             result.status,
@@ -702,26 +700,31 @@ class _Refinement:
     future: Future
 
 
-BOTH_WAYS = (False, True)  # refinement ways: from the committed waypoints (False), afresh (True)
+COMMITTED, AFRESH = False, True  # the ways to refine a grasp (_Refinement.afresh)
+BOTH_WAYS = (COMMITTED, AFRESH)
 
 
 def _refine(query: _Query, entries: list, committed: np.ndarray, rrt: bool, state: dict, ways: tuple) -> list:
     """Submits the refinements of successful outer runs (iteration, grasp, outcome, refine seed):
     the committed waypoints joined to each solution, optimised over the whole horizon at mu_max,
-    and with refine_from_start (way True in `ways`) the same grasp afresh from the start. Returns
+    and with refine_from_start (AFRESH in `ways`) the same grasp afresh from the start. Returns
     what _candidates collects."""
     options = query.options
     full = (options.mu_max, options.waypoints)
-    afresh = options.refine_from_start and len(committed) > 1  # with nothing committed the outer run was that
+    fresh_run = options.refine_from_start and len(committed) > 1  # with nothing committed the outer run was that
     runs = []
-    if False in ways or not afresh:
+    if COMMITTED in ways or not fresh_run:
         runs += [
-            (entry, False, _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full))
+            (
+                entry,
+                COMMITTED,
+                _Run(committed[0], entry[1].pose, np.vstack([committed[:-1], entry[2].trajectory]), *full),
+            )
             for entry in entries
         ]
-    if afresh and True in ways:
+    if fresh_run and AFRESH in ways:
         runs += [
-            (entry, True, _Run(committed[0], entry[1].pose, None, *full, entry[3] if rrt else None))
+            (entry, AFRESH, _Run(committed[0], entry[1].pose, None, *full, entry[3] if rrt else None))
             for entry in entries
         ]
     return [_Refinement(entry[0], entry[1], state, query.reserve(), way, query.submit(run)) for entry, way, run in runs]
@@ -732,7 +735,7 @@ def _refinement_ways(query: _Query, refinements: list) -> tuple | None:
     one of the two that gave the cheapest candidate among them. None (both ways) before, or while
     neither has given one. In each of the paper's scenes one way gives nearly every answer (afresh
     on Box Shelf, where the committed waypoints lead out of the shelf the costly way; from them on
-    Box Table), and the other way's refinements cost as much time again (docs/grasps.md).
+    Box Table), and the other way's refinements are wasted time (docs/grasps.md).
 
     It waits for those refinements: the decision depends on no worker's timing."""
     by_iteration = {}

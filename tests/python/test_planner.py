@@ -459,8 +459,8 @@ def test_refinements_go_on_the_way_that_gave_the_cheapest_candidate():
     assert assert_refinement_ways(refined[1], 10**6) is None
     assert len(refined[1]) > len(refined[0])
     # The loops are the same up to the refinements: those both runs made are the same runs.
-    shared_runs = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in refined[0]]
-    assert all(run in [{k: v for k, v in r.items() if k != "solve_time_s"} for r in refined[1]] for run in shared_runs)
+    raced_runs, all_runs = ([{k: v for k, v in r.items() if k != "solve_time_s"} for r in runs] for runs in refined)
+    assert all(run in all_runs for run in raced_runs)
     assert raced.cost >= both.cost - 1e-12
 
 
