@@ -153,7 +153,10 @@ class _Solver:
             and run.rrt_seed is not None
             and not _core.poseGoalClash(model, start, goal, run.tolerance, options)
         ):
-            initial = self.rrt_path(start, run, deadline)
+            initial, rejection = self.rrt_path(start, run, deadline)
+            if rejection is not None and run.redrawable:  # TrajOpt's own IK would only find it again
+                empty = np.zeros((0, len(self.joints)))
+                return _Outcome(False, rejection, empty, 0.0, 0, time.perf_counter() - started, 0.0)
         source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
         options.time_limit = max(deadline - time.time(), 1e-3)
         initial = np.zeros((0, 0)) if initial is None else initial
@@ -169,15 +172,16 @@ class _Solver:
             source,
         )
 
-    def rrt_path(self, start: np.ndarray, run: _Run, deadline: float) -> np.ndarray | None:
+    def rrt_path(self, start: np.ndarray, run: _Run, deadline: float) -> tuple[np.ndarray | None, str | None]:
         """An RRT-Connect path from `start` to a collision-free IK solution of the run's pose,
-        resampled to its waypoints; None where there is none (TrajOpt then starts from the
-        straight line, and rejects the grasp if it must)."""
-        goals = collision_free_ik(
+        resampled to its waypoints, or None where there is none (TrajOpt then starts from the
+        straight line); and without a collision-free IK solution, why the grasp is to be rejected
+        (_ik_goals)."""
+        goals, rejection = _ik_goals(
             self.scene, self.joints, self.link, run.pose, start, run.rrt_seed, deadline - time.time()
         )
         if not goals:
-            return None
+            return None, rejection
         budget = min(self.options.rrt_time_limit, deadline - time.time())
         path = _core.planRrtConnect(
             self.scene.collision_model,
@@ -186,7 +190,7 @@ class _Solver:
             goals,
             _rrt_options(run.rrt_seed, budget, run.waypoints, self.options.rrt_max_samples),
         )
-        return resample(np.asarray(path.trajectory), run.waypoints) if path.success else None
+        return (resample(np.asarray(path.trajectory), run.waypoints) if path.success else None), None
 
 
 def collision_free_ik(
@@ -194,10 +198,20 @@ def collision_free_ik(
 ) -> list[np.ndarray]:
     """Group configurations that put `link` at `pose` without any collision (IK seeded with
     `seed`, at most 0.5 s or `time_limit`), continuous joints in [-pi, pi]: RRT-Connect's goals."""
+    return _ik_goals(scene, joints, link, pose, start, seed, time_limit)[0]
+
+
+def _ik_goals(
+    scene: Scene, joints: list, link: int, pose: np.ndarray, start: np.ndarray, seed: int, time_limit: float
+) -> tuple[list[np.ndarray], str | None]:
+    """collision_free_ik's goals and, when there are none, TrajOpt's status for such a pose goal:
+    unreachable_goal when IK made all its attempts without a solution (or the pose is beyond
+    reach), goal_in_collision when every solution collides; None when IK ran out of time first."""
     ik = _core.IkOptions()
     ik.seed = seed
     ik.time_limit = min(0.5, max(time_limit, 1e-3))
-    solutions = _core.solveIk(scene.robot, joints, link, pose, start, ik).solutions
+    found = _core.solveIk(scene.robot, joints, link, pose, start, ik)
+    solutions = found.solutions
     goals = [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
     # IK gives a continuous joint the angle nearest its start. RRT-Connect's space does not wrap: it
     # samples such a joint in [-pi, pi], and a goal outside widens the box it samples (on Box Shelf,
@@ -205,7 +219,12 @@ def collision_free_ik(
     continuous = [k for k, j in enumerate(joints) if scene.robot.joints[j].type == _core.JointType.Continuous]
     for goal in goals:
         goal[continuous] = [math.remainder(angle, 2 * math.pi) for angle in goal[continuous]]
-    return goals
+    if goals:
+        return goals, None
+    if solutions:
+        return goals, "goal_in_collision"
+    exhausted = found.beyond_reach or found.attempts >= ik.max_attempts
+    return goals, "unreachable_goal" if exhausted else None
 
 
 def _rrt_options(seed: int, time_limit: float, waypoints: int, max_samples: int) -> _core.RrtConnectOptions:

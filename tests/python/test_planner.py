@@ -345,6 +345,43 @@ def test_a_grasp_whose_gripper_hits_an_obstacle_gets_no_rrt_connect_search(monke
     assert optimised and optimised <= set(searched)
 
 
+def test_with_rrt_connect_starts_a_grasp_ik_rules_out_is_not_optimised(monkeypatch):
+    """A drawn grasp whose RRT-Connect goals IK rules out (no solution in all its attempts, or every
+    solution colliding) is rejected with TrajOpt's status for it, without TrajOpt, whose own IK
+    would only search again; TrajOpt itself, given the same problem, agrees."""
+    screened, optimised, rejected = {}, [], []
+    screen, solve, run = _core.poseGoalClash, _core.solveTrajOpt, vgc.planner._Solver.run
+
+    def record_screen(model, start, goal, tolerance, options):
+        screened[goal.pose.tobytes()] = (start, goal, tolerance, options)
+        return screen(model, start, goal, tolerance, options)
+
+    def record_solve(model, joints, start, goal, *args):
+        optimised.append(goal.pose.tobytes())
+        return solve(model, joints, start, goal, *args)
+
+    def record_run(self, task, deadline):
+        outcome = run(self, task, deadline)
+        if outcome.status in ("unreachable_goal", "goal_in_collision") and task.rrt_seed is not None:
+            rejected.append((task.pose.tobytes(), outcome.status))
+        return outcome
+
+    monkeypatch.setattr(vgc.planner._core, "poseGoalClash", record_screen)
+    monkeypatch.setattr(vgc.planner._core, "solveTrajOpt", record_solve)
+    monkeypatch.setattr(vgc.planner._Solver, "run", record_run)
+    scene = vgc.load_scene("box_table")
+    plan(scene, method="ours", seed=0, options=planner_options(initialisation="rrt_connect", max_iterations=2))
+    assert rejected
+    joints = list(scene.robot.group(scene.group))
+    for pose, status in rejected:
+        assert pose not in optimised
+        start, goal, tolerance, options = screened[pose]
+        assert options.require_free_ik
+        assert (
+            solve(scene.collision_model, joints, start, goal, np.zeros((0, 0)), tolerance, 10, options).status == status
+        )
+
+
 def test_the_workers_take_outer_runs_first_and_drop_what_is_left():
     # Outer runs (priority 0) hold up every later iteration; refinements (1) only the final choice.
     taken = []
