@@ -753,8 +753,8 @@ def _refinement_ways(query: _Query, refinements: list) -> tuple | None:
     """The ways to refine later grasps, once `refine_both` grasps have been refined both ways: the
     one of the two that gave the cheapest candidate among them. None (both ways) before, or while
     neither has given one. In each of the paper's scenes one way gives nearly every answer (afresh
-    on Box Shelf, where the committed waypoints lead out of the shelf the costly way; from them on
-    Box Table), and the other way's refinements are wasted time (docs/grasps.md).
+    on Box Shelf, from the committed waypoints on Box Table), and the other way's refinements are
+    wasted time (docs/grasps.md).
 
     It waits for those refinements: the decision depends on no worker's timing."""
     by_iteration = {}
