@@ -46,6 +46,7 @@ add_library(vgc_core STATIC
   cpp/src/ipopt_linear_solver.cpp
   cpp/src/trajopt.cpp
   cpp/src/rrt_connect.cpp
+  cpp/src/dynamic_domain_rrt_connect.cpp
 )
 target_include_directories(vgc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${orocos_kdl_INCLUDE_DIRS}
                                            ${OMPL_INCLUDE_DIRS})

@@ -1,13 +1,15 @@
 """RRT-Connect and TrajOpt on the MotionBenchMaker Fetch problems (joint goals, arm_with_torso).
 
 For each scenario, the first --problems problems whose start and goal are collision-free for
-vgc's model: RRT-Connect; TrajOpt from the straight line; TrajOpt from the RRT-Connect path.
-Success means the dense check passed. Prints one table; --out writes every run as JSON lines.
+vgc's model, each with --seeds seeds: OMPL's RRT-Connect and vgc's dynamic-domain variant; TrajOpt
+from the straight line and from either one's path. Success means the dense check passed. Prints
+one table; --out writes every run as JSON lines.
 
-    python benchmarks/solver_benchmark.py [--problems 10] [--waypoints 25]
+    python benchmarks/solver_benchmark.py [--problems 10] [--seeds 1] [--waypoints 25]
 """
 
 import argparse
+import itertools
 import json
 import platform
 import time
@@ -20,7 +22,13 @@ from vgc.solvers import joint_goal, solve
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "mbm" / "fetch"
 SCENARIOS = ("table_pick_fetch", "bookshelf_small_fetch", "box_fetch", "cage_fetch")
-METHODS = (("rrt_connect", "straight"), ("trajopt", "straight"), ("trajopt", "rrt_connect"))
+METHODS = (
+    ("rrt_connect", "straight"),
+    ("rrt_connect_dd", "straight"),
+    ("trajopt", "straight"),
+    ("trajopt", "rrt_connect"),
+    ("trajopt", "rrt_connect_dd"),
+)
 
 
 def collision_free_problems(scenario: str, count: int):
@@ -53,17 +61,20 @@ def problem_arguments(description: str, time_limit: float) -> argparse.ArgumentP
 
 
 def main():
-    args = problem_arguments(__doc__, time_limit=10.0).parse_args()
+    parser = problem_arguments(__doc__, time_limit=10.0)
+    parser.add_argument("--seeds", type=int, default=1, help="seeds per problem, from --seed on")
+    args = parser.parse_args()
     runs = []
     started = time.perf_counter()
     for scenario in SCENARIOS:
         for task, scene, goal in collision_free_problems(scenario, args.problems):
-            for solver, initial in METHODS:
-                result = solve(scene, goal, solver, args.seed, args.waypoints, args.time_limit, initial=initial)
+            for seed, (solver, initial) in itertools.product(range(args.seed, args.seed + args.seeds), METHODS):
+                result = solve(scene, goal, solver, seed, args.waypoints, args.time_limit, initial=initial)
                 runs.append(
                     {
                         "scenario": scenario,
                         "index": task["index"],
+                        "seed": seed,
                         "method": f"{solver}/{initial}",
                         "success": result.success,
                         "time_s": result.planning_time_s,

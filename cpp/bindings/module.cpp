@@ -301,6 +301,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readwrite("time_limit", &RrtConnectOptions::time_limit)
       .def_readwrite("max_samples", &RrtConnectOptions::max_samples)
       .def_readwrite("range", &RrtConnectOptions::range)
+      .def_readwrite("dynamic_domain", &RrtConnectOptions::dynamic_domain)
       .def_readwrite("resolution", &RrtConnectOptions::resolution)
       .def_readwrite("simplify", &RrtConnectOptions::simplify)
       .def_readwrite("waypoints", &RrtConnectOptions::waypoints)

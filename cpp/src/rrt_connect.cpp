@@ -14,6 +14,7 @@
 #include <memory>
 #include <utility>
 
+#include "dynamic_domain_rrt_connect.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/trajectory_check.hpp"
 #include "vgc/trajopt.hpp"
@@ -177,12 +178,18 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   setup.setStartState(start_state);
   setup.setGoal(goal_states);
-  auto planner = std::make_shared<og::RRTConnect>(si);
-  // GNAT's pivots come from an unseeded generator, but its nearest neighbours are exact (the same
-  // as a linear scan, unlike the approximate structures), so seeded queries still repeat.
-  planner->setNearestNeighbors<ompl::NearestNeighborsGNATNoThreadSafety>();
-  if (options.range > 0.0) planner->setRange(options.range);
-  setup.setPlanner(planner);
+  if (options.dynamic_domain) {
+    detail::DynamicDomainSettings settings;
+    settings.range = options.range;
+    setup.setPlanner(std::make_shared<detail::DynamicDomainRRTConnect>(si, settings));
+  } else {
+    auto planner = std::make_shared<og::RRTConnect>(si);
+    // GNAT's pivots come from an unseeded generator, but its nearest neighbours are exact (the same
+    // as a linear scan, unlike the approximate structures), so seeded queries still repeat.
+    planner->setNearestNeighbors<ompl::NearestNeighborsGNATNoThreadSafety>();
+    if (options.range > 0.0) planner->setRange(options.range);
+    setup.setPlanner(planner);
+  }
   const ob::PlannerTerminationCondition out_of_samples(
       [&] { return options.max_samples > 0 && *samples >= options.max_samples; });
   auto certifiedPath = [&] {

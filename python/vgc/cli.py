@@ -11,7 +11,7 @@ import yaml
 from .errors import VgcError, invalid
 from .planner import METHODS, PlannerOptions, plan
 from .scene_io import builtin_scene_names, load_request, load_scene
-from .solvers import SOLVERS, joint_goal, solve
+from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
 
 
 def _output_file(path: str | None, flag: str) -> Path | None:
@@ -188,7 +188,7 @@ def parser() -> argparse.ArgumentParser:
     solve_command.add_argument("--waypoints", type=int, default=30)
     solve_command.add_argument("--time-limit", type=float, default=10.0, help="seconds")
     solve_command.add_argument(
-        "--initial", choices=("straight", "rrt_connect"), default="straight", help="TrajOpt's initial trajectory"
+        "--initial", choices=("straight", *RRT_SOLVERS), default="straight", help="TrajOpt's initial trajectory"
     )
     solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     solve_command.set_defaults(run=_solve)

@@ -46,6 +46,7 @@ class PlannerOptions:
     safety_distance: float = 0.01  # d_safe of TrajOpt against obstacles and the robot itself (m).
     rrt_time_limit: float = 5.0  # RRT-Connect (baseline, initialisation): time cap per call (s), within time_limit.
     rrt_max_samples: int = 60000  # RRT-Connect's budget (1 to 1e8 samples; 1.8 s on Box Shelf here): it repeats.
+    rrt_dynamic_domain: bool = True  # RRT-Connect initialisations: vgc's dynamic-domain variant (baseline: OMPL's).
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
@@ -188,7 +189,9 @@ class _Solver:
             self.joints,
             start,
             goals,
-            _rrt_options(run.rrt_seed, budget, run.waypoints, self.options.rrt_max_samples),
+            _rrt_options(
+                run.rrt_seed, budget, run.waypoints, self.options.rrt_max_samples, self.options.rrt_dynamic_domain
+            ),
         )
         return (resample(np.asarray(path.trajectory), run.waypoints) if path.success else None), None
 
@@ -227,11 +230,14 @@ def _ik_goals(
     return goals, "unreachable_goal" if exhausted else None
 
 
-def _rrt_options(seed: int, time_limit: float, waypoints: int, max_samples: int) -> _core.RrtConnectOptions:
+def _rrt_options(
+    seed: int, time_limit: float, waypoints: int, max_samples: int, dynamic_domain: bool
+) -> _core.RrtConnectOptions:
     options = _core.RrtConnectOptions()
     options.seed = seed
     options.time_limit = max(time_limit, 1e-3)
     options.max_samples = max_samples
+    options.dynamic_domain = dynamic_domain
     options.waypoints = waypoints
     return options
 
@@ -591,8 +597,9 @@ def _rrt_connect(query: _Query):
     if not goals:
         return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
     budget = min(query.options.rrt_time_limit, query.remaining())
+    # The paper's baseline: OMPL's RRTConnect, whatever ours' initialisations use.
     options = _rrt_options(
-        int(query.rng.integers(2**31)), budget, query.options.waypoints, query.options.rrt_max_samples
+        int(query.rng.integers(2**31)), budget, query.options.waypoints, query.options.rrt_max_samples, False
     )
     result = _core.planRrtConnect(model, query.joints, scene.start, goals, options)
     query.runs.append(

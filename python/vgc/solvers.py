@@ -14,7 +14,10 @@ from .errors import invalid
 from .scene import Scene
 from .scene_io import joint_values
 
-SOLVERS = ("trajopt", "rrt_connect")
+SOLVERS = ("trajopt", "rrt_connect", "rrt_connect_dd")
+"""`rrt_connect` is OMPL's RRTConnect; `rrt_connect_dd` vgc's RRT-Connect with dynamic domains, balanced
+trees and partial extensions (on OMPL's classes), for goals in pockets such as between shelf boards."""
+RRT_SOLVERS = ("rrt_connect", "rrt_connect_dd")
 
 
 @dataclass
@@ -87,14 +90,15 @@ def solve(
 ) -> PlanResult:
     """Plans from the scene's start to a joint goal (group order).
 
-    `initial` (TrajOpt only): "straight" for the joint-space line, or "rrt_connect" to start
-    from an RRT-Connect path resampled to `waypoints` (seeded with `seed`). RRT-Connect here is
-    bounded by `time_limit` alone, as `vgc solve --time-limit` asks: a seed repeats unless the
-    limit cuts the search (the grasp planner bounds it by samples instead, `rrt_max_samples`).
+    `initial` (TrajOpt only): "straight" for the joint-space line, or "rrt_connect" (or
+    "rrt_connect_dd") to start from that solver's path resampled to `waypoints` (seeded with
+    `seed`). RRT-Connect here is bounded by `time_limit` alone, as `vgc solve --time-limit` asks: a
+    seed repeats unless the limit cuts the search (the grasp planner bounds it by samples instead,
+    `rrt_max_samples`).
     """
     if solver not in SOLVERS:
         raise invalid("solve", "solver", f"unknown solver '{solver}' (one of {', '.join(SOLVERS)})")
-    if initial not in ("straight", "rrt_connect"):
+    if initial not in ("straight", *RRT_SOLVERS):
         raise invalid("solve", "initial", f"unknown initial trajectory '{initial}'")
     if isinstance(waypoints, bool) or not isinstance(waypoints, int) or waypoints < 3:
         raise invalid("solve", "waypoints", "must be an integer of at least 3")
@@ -114,11 +118,12 @@ def solve(
     joints = list(scene.robot.group(scene.group))
     model = scene.collision_model
     started = time.perf_counter()
-    if solver == "rrt_connect" or initial == "rrt_connect":
+    if solver in RRT_SOLVERS or initial in RRT_SOLVERS:
         options = _core.RrtConnectOptions()
         options.seed, options.time_limit, options.waypoints = seed, time_limit, waypoints
+        options.dynamic_domain = "rrt_connect_dd" in (solver, initial)
         rrt = _core.planRrtConnect(model, joints, scene.start, [goal], options)
-        if solver == "rrt_connect":
+        if solver in RRT_SOLVERS:
             message = "" if rrt.success else f"RRT-Connect: {rrt.status}"
             return PlanResult(
                 rrt.success,

@@ -15,15 +15,25 @@ std::vector<WorldObject> shelfScene() {
   return {shelf};
 }
 
+/// Each behaviour holds for OMPL's RRTConnect (false) and vgc's dynamic-domain variant (true).
+class RrtConnectPlanners : public ::testing::TestWithParam<bool> {
+ protected:
+  RrtConnectOptions options() const {
+    RrtConnectOptions options;
+    options.dynamic_domain = GetParam();
+    return options;
+  }
+};
+
 }  // namespace
 
-TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
+TEST_P(RrtConnectPlanners, FindsACertifiedPathAndRepeatsWithTheSeed) {
   const auto robot = test::fetch();
   const CollisionModel model(robot, shelfScene());
   const auto& joints = robot->group("arm_with_torso");
   const Eigen::VectorXd start = robot->namedConfiguration("tuck");
   Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
-  RrtConnectOptions options;
+  RrtConnectOptions options = this->options();
   options.seed = 42;
   options.time_limit = 60.0;  // a repeat must take the same samples: the clock must not stop either search
   const RrtConnectResult a = planRrtConnect(model, joints, start, {goal}, options);
@@ -39,13 +49,13 @@ TEST(RrtConnect, FindsACertifiedPathAndRepeatsWithTheSeed) {
   EXPECT_EQ(a.trajectory, b.trajectory);
 }
 
-TEST(RrtConnect, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
+TEST_P(RrtConnectPlanners, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
   const auto robot = test::fetch();
   const CollisionModel model(robot, shelfScene());
   const auto& joints = robot->group("arm_with_torso");
   const Eigen::VectorXd start = robot->namedConfiguration("tuck");
   const Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
-  RrtConnectOptions options;
+  RrtConnectOptions options = this->options();
   options.seed = 7;
   options.time_limit = 60.0;  // the sample budget, not the clock, must end the second search
   options.max_samples = 20000;
@@ -61,14 +71,14 @@ TEST(RrtConnect, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
   EXPECT_EQ(stopped.samples, options.max_samples);
 }
 
-TEST(RrtConnect, APathThroughAWallTheDiscreteChecksMissIsNotReturned) {
+TEST_P(RrtConnectPlanners, APathThroughAWallTheDiscreteChecksMissIsNotReturned) {
   // A 1 mm wall across the slider's only way: at a coarse resolution the discrete checks step
   // over it, so only the certified check of the path's edges can see that no path exists.
   const auto robot = test::slider();
   WorldObject wall{"wall", Shape::box(0.001, 1.0, 1.0), Eigen::Isometry3d::Identity()};
   const Eigen::VectorXd start = Eigen::VectorXd::Constant(1, -1.5);
   const Eigen::VectorXd goal = Eigen::VectorXd::Constant(1, 1.5);
-  RrtConnectOptions options;
+  RrtConnectOptions options = this->options();
   options.resolution = 0.2;
   options.max_samples = 500;
   options.time_limit = 60.0;  // the samples, not the clock, end a slow (sanitizer) build's search
@@ -80,18 +90,20 @@ TEST(RrtConnect, APathThroughAWallTheDiscreteChecksMissIsNotReturned) {
   EXPECT_EQ(walled.samples, options.max_samples);
 }
 
-TEST(RrtConnect, InvalidGoalsAndStartsAreReported) {
+TEST_P(RrtConnectPlanners, InvalidGoalsAndStartsAreReported) {
   const auto robot = test::fetch();
   WorldObject block{"block", Shape::box(3.0, 3.0, 3.0), Eigen::Isometry3d::Identity()};
   const CollisionModel blocked(robot, {block});
   const auto& joints = robot->group("arm");
   const Eigen::VectorXd start = robot->namedConfiguration("tuck");
-  const RrtConnectResult result = planRrtConnect(blocked, joints, start, {test::groupOf(start, joints)});
+  const RrtConnectResult result = planRrtConnect(blocked, joints, start, {test::groupOf(start, joints)}, options());
   EXPECT_FALSE(result.success);
   EXPECT_EQ(result.status, "invalid_start");
   EXPECT_THROW(planRrtConnect(blocked, joints, start, {}), InvalidInput);
   EXPECT_THROW(planRrtConnect(blocked, joints, start, {Eigen::VectorXd::Zero(3)}), InvalidInput);
 }
+
+INSTANTIATE_TEST_SUITE_P(OmplAndDynamicDomain, RrtConnectPlanners, ::testing::Bool());
 
 TEST(RrtConnect, OutOfRangeOptionsNameTheField) {
   const auto robot = test::fetch();

@@ -26,7 +26,7 @@ def full_trajectory(scene, trajectory):
     return full
 
 
-@pytest.mark.parametrize("solver", ["rrt_connect", "trajopt"])
+@pytest.mark.parametrize("solver", ["rrt_connect", "rrt_connect_dd", "trajopt"])
 def test_solvers_reach_the_goal_with_a_valid_trajectory(shared, solver):
     scene, goal, _ = problem(shared)
     result = solve(scene, goal, solver, seed=3, waypoints=25)
@@ -39,16 +39,33 @@ def test_solvers_reach_the_goal_with_a_valid_trajectory(shared, solver):
     assert result.cost == pytest.approx(sum(float(np.sum(d**2)) for d in differences))
 
 
-def test_same_seed_same_result(shared):
+@pytest.mark.parametrize("solver", ["rrt_connect", "rrt_connect_dd"])
+def test_same_seed_same_result(shared, solver):
     scene, goal, _ = problem(shared)
-    a = solve(scene, goal, "rrt_connect", seed=11, waypoints=20)
-    b = solve(scene, goal, "rrt_connect", seed=11, waypoints=20)
+    a = solve(scene, goal, solver, seed=11, waypoints=20)
+    b = solve(scene, goal, solver, seed=11, waypoints=20)
     np.testing.assert_array_equal(a.trajectory, b.trajectory)
+
+
+def test_the_dynamic_domain_variant_leaves_goal_pockets_ompls_rrt_connect_does_not(shared):
+    """Two bookshelf goals between shelf boards (benchmarks/README.md): within one sample budget the
+    dynamic-domain variant finds certified paths out of both, and OMPL's RRTConnect of neither."""
+    for index in ("0007", "0009"):
+        scene, goal, _ = problem(shared, "bookshelf_small_fetch", index)
+        joints = list(scene.robot.group(scene.group))
+        found = {}
+        for dynamic_domain in (True, False):
+            options = _core.RrtConnectOptions()
+            options.dynamic_domain, options.max_samples, options.time_limit = dynamic_domain, 100_000, 120.0
+            found[dynamic_domain] = _core.planRrtConnect(scene.collision_model, joints, scene.start, [goal], options)
+        assert found[True].success, (index, found[True].status)
+        assert _core.checkTrajectory(scene.collision_model, full_trajectory(scene, found[True].trajectory)).valid
+        assert (found[False].success, found[False].status) == (False, "sample_limit"), index
 
 
 def test_goal_in_collision_fails_fast_with_a_reason(shared):
     scene, goal, _ = problem(shared, index="0001")  # this grasp touches a shelf for the primitive model
-    for solver in ("trajopt", "rrt_connect"):
+    for solver in ("trajopt", "rrt_connect", "rrt_connect_dd"):
         result = solve(scene, goal, solver)
         assert not result.success
         assert result.status == "invalid_goal"

@@ -1,6 +1,7 @@
 #pragma once
 /// @file rrt_connect.hpp
-/// @brief RRT-Connect (OMPL) in a planning group's joint space, with vgc's collision model.
+/// @brief RRT-Connect (OMPL's, or vgc's dynamic-domain variant) in a planning group's joint space, with vgc's collision
+/// model.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -16,13 +17,14 @@ constexpr int kMaxRrtWaypoints = 10000;
 
 /// @brief Options of planRrtConnect; out-of-range values throw InvalidInput naming the field.
 struct RrtConnectOptions {
-  double time_limit = 1.0;    ///< Planning budget (s), at most 1e6.
-  int max_samples = 0;        ///< Sample budget (0: none); unlike time, independent of load: a seeded call repeats.
-  double range = 0.0;         ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
-  double resolution = 0.005;  ///< Motion-check step while planning, as a fraction of the space's extent (>= 1e-4).
-  bool simplify = true;       ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
-  int waypoints = 30;         ///< Resample the path to at least this many waypoints (2 to kMaxRrtWaypoints).
-  std::uint32_t seed = 0;     ///< Seeds the sampler, nearest-neighbour and simplifier generators.
+  double time_limit = 1.0;      ///< Planning budget (s), at most 1e6.
+  int max_samples = 0;          ///< Sample budget (0: none); unlike time, independent of load: a seeded call repeats.
+  double range = 0.0;           ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
+  bool dynamic_domain = false;  ///< vgc's dynamic-domain, balanced RRT-Connect instead of OMPL's RRTConnect.
+  double resolution = 0.005;    ///< Motion-check step while planning, as a fraction of the space's extent (>= 1e-4).
+  bool simplify = true;         ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
+  int waypoints = 30;           ///< Resample the path to at least this many waypoints (2 to kMaxRrtWaypoints).
+  std::uint32_t seed = 0;       ///< Seeds the sampler, nearest-neighbour and simplifier generators.
 };
 
 /// @brief What planRrtConnect found.

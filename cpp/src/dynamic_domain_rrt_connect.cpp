@@ -1,0 +1,176 @@
+#include "dynamic_domain_rrt_connect.hpp"
+
+#include <ompl/base/goals/GoalSampleableRegion.h>
+#include <ompl/datastructures/NearestNeighborsGNATNoThreadSafety.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/tools/config/SelfConfig.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace vgc::detail {
+
+DynamicDomainRRTConnect::DynamicDomainRRTConnect(const ob::SpaceInformationPtr& si,
+                                                 const DynamicDomainSettings& settings)
+    : ob::Planner(si, "DynamicDomainRRTConnect"), settings_(settings) {
+  specs_.recognizedGoal = ob::GOAL_SAMPLEABLE_REGION;
+  specs_.directed = true;
+}
+
+DynamicDomainRRTConnect::~DynamicDomainRRTConnect() { freeMemory(); }
+
+void DynamicDomainRRTConnect::setup() {
+  ob::Planner::setup();
+  range_ = settings_.range;
+  if (range_ <= 0.0) ompl::tools::SelfConfig(si_, getName()).configurePlannerRange(range_);
+  for (Tree* tree : {&start_tree_, &goal_tree_}) {
+    // GNAT's nearest neighbours are exact, so seeded queries repeat (its pivots are unseeded).
+    if (!*tree) *tree = std::make_shared<ompl::NearestNeighborsGNATNoThreadSafety<Motion*>>();
+    (*tree)->setDistanceFunction(
+        [this](const Motion* a, const Motion* b) { return si_->distance(a->state, b->state); });
+  }
+}
+
+void DynamicDomainRRTConnect::freeMemory() {
+  std::vector<Motion*> motions;
+  for (Tree* tree : {&start_tree_, &goal_tree_}) {
+    if (!*tree) continue;
+    (*tree)->list(motions);
+    for (Motion* motion : motions) {
+      si_->freeState(motion->state);
+      delete motion;
+    }
+    (*tree)->clear();
+  }
+}
+
+void DynamicDomainRRTConnect::clear() {
+  ob::Planner::clear();
+  sampler_.reset();
+  freeMemory();
+}
+
+DynamicDomainRRTConnect::Motion* DynamicDomainRRTConnect::addMotion(Tree& tree, const ob::State* state,
+                                                                    Motion* parent) {
+  auto* motion = new Motion;
+  motion->state = si_->cloneState(state);
+  motion->parent = parent;
+  motion->radius = std::numeric_limits<double>::infinity();
+  tree->add(motion);
+  return motion;
+}
+
+bool DynamicDomainRRTConnect::connect(Tree& tree, const ob::State* target, Motion*& reached) {
+  Motion query;
+  query.state = const_cast<ob::State*>(target);
+  reached = tree->nearest(&query);
+  ob::State* step = si_->allocState();
+  bool arrived = false;
+  while (!arrived) {
+    const double distance = si_->distance(reached->state, target);
+    arrived = distance <= range_;
+    if (!arrived) si_->getStateSpace()->interpolate(reached->state, target, range_ / distance, step);
+    const ob::State* next = arrived ? target : step;
+    if (!si_->checkMotion(reached->state, next)) {
+      arrived = false;
+      break;
+    }
+    reached = addMotion(tree, next, reached);
+  }
+  si_->freeState(step);
+  return arrived;
+}
+
+ob::PlannerStatus DynamicDomainRRTConnect::solve(const ob::PlannerTerminationCondition& ptc) {
+  checkValidity();
+  auto* goal = dynamic_cast<ob::GoalSampleableRegion*>(pdef_->getGoal().get());
+  if (goal == nullptr) return ob::PlannerStatus::UNRECOGNIZED_GOAL_TYPE;
+  while (const ob::State* state = pis_.nextStart()) addMotion(start_tree_, state, nullptr);
+  if (start_tree_->size() == 0) return ob::PlannerStatus::INVALID_START;
+  if (!goal->couldSample()) return ob::PlannerStatus::INVALID_GOAL;
+  if (!sampler_) sampler_ = si_->allocStateSampler();
+
+  const double radius = settings_.radius * range_;
+  const double min_radius = settings_.min_radius * range_;
+  ob::State* sample = si_->allocState();
+  ob::State* step = si_->allocState();
+  ob::State* partial = si_->allocState();
+  Motion query;
+  query.state = sample;
+  bool grow_start = false;
+  Motion* start_end = nullptr;  // the start tree's and the goal tree's nodes that meet
+  Motion* goal_end = nullptr;
+  ob::PlannerStatus status = ob::PlannerStatus::TIMEOUT;
+  while (!ptc && start_end == nullptr) {
+    // Goals join the goal tree as the goal region yields them, as in OMPL's RRTConnect.
+    if (goal_tree_->size() == 0 || pis_.getSampledGoalsCount() < goal_tree_->size() / 2) {
+      const ob::State* state = goal_tree_->size() == 0 ? pis_.nextGoal(ptc) : pis_.nextGoal();
+      if (state != nullptr) addMotion(goal_tree_, state, nullptr);
+      if (goal_tree_->size() == 0) {
+        status = ob::PlannerStatus::INVALID_GOAL;
+        break;
+      }
+    }
+    // The smaller tree grows alone while the other is more than (1 + tree_ratio) times its size.
+    const double start_size = static_cast<double>(start_tree_->size());
+    const double goal_size = static_cast<double>(goal_tree_->size());
+    if (start_size > (1.0 + settings_.tree_ratio) * goal_size) {
+      grow_start = false;
+    } else if (goal_size > (1.0 + settings_.tree_ratio) * start_size) {
+      grow_start = true;
+    } else {
+      grow_start = !grow_start;
+    }
+    Tree& tree = grow_start ? start_tree_ : goal_tree_;
+    Tree& other = grow_start ? goal_tree_ : start_tree_;
+
+    sampler_->sampleUniform(sample);
+    Motion* nearest = tree->nearest(&query);
+    const double distance = si_->distance(nearest->state, sample);
+    if (distance > nearest->radius) continue;  // outside the nearest node's domain: no check spent
+    const double length = std::min(distance, range_);
+    if (distance > range_) si_->getStateSpace()->interpolate(nearest->state, sample, range_ / distance, step);
+    const ob::State* next = distance > range_ ? step : sample;
+    std::pair<ob::State*, double> last_valid{partial, 0.0};
+    if (!si_->checkMotion(nearest->state, next, last_valid)) {
+      nearest->radius =
+          std::isinf(nearest->radius) ? radius : std::max(min_radius, nearest->radius * (1.0 - settings_.alpha));
+      // Halfway to where the motion met the obstacle: a node with room to be extended from.
+      const double fraction = settings_.partial_back * last_valid.second;
+      if (fraction * length >= settings_.min_partial_step * range_) {
+        si_->getStateSpace()->interpolate(nearest->state, next, fraction, partial);
+        // Checked again: the motion validator may certify motions beyond its discrete steps.
+        if (si_->checkMotion(nearest->state, partial)) addMotion(tree, partial, nearest);
+      }
+      continue;
+    }
+    if (!std::isinf(nearest->radius)) nearest->radius *= 1.0 + settings_.alpha;
+    Motion* added = addMotion(tree, next, nearest);
+    Motion* reached = nullptr;
+    if (connect(other, added->state, reached)) {
+      // `reached` repeats `added`'s state, so the goal side of the path starts at a parent.
+      start_end = grow_start ? added : reached;
+      goal_end = grow_start ? reached->parent : added->parent;
+    }
+  }
+  si_->freeState(sample);
+  si_->freeState(step);
+  si_->freeState(partial);
+  if (start_end == nullptr) return status;
+
+  std::vector<const ob::State*> states;
+  for (const Motion* motion = start_end; motion != nullptr; motion = motion->parent) states.push_back(motion->state);
+  std::reverse(states.begin(), states.end());
+  for (const Motion* motion = goal_end; motion != nullptr; motion = motion->parent) states.push_back(motion->state);
+  auto path = std::make_shared<og::PathGeometric>(si_);
+  for (const ob::State* state : states) path->append(state);
+  pdef_->addSolutionPath(path, false, 0.0, getName());
+  return ob::PlannerStatus::EXACT_SOLUTION;
+}
+
+}  // namespace vgc::detail
