@@ -44,6 +44,7 @@ add_library(vgc_core STATIC
   cpp/src/collision.cpp
   cpp/src/trajectory_check.cpp
   cpp/src/ipopt_linear_solver.cpp
+  cpp/src/ipopt_clock.cpp
   cpp/src/trajopt.cpp
   cpp/src/rrt_connect.cpp
   cpp/src/dynamic_domain_rrt_connect.cpp
@@ -52,7 +53,7 @@ target_include_directories(vgc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/inclu
                                            ${OMPL_INCLUDE_DIRS})
 target_include_directories(vgc_core PRIVATE ${SUITESPARSE_INCLUDE_DIR})
 target_link_libraries(vgc_core PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} fcl PkgConfig::URDFDOM PkgConfig::TINYXML2
-                      PkgConfig::IPOPT ${OMPL_LIBRARIES} Boost::serialization Boost::filesystem Boost::system ${AMD_LIBRARY} ${LDL_LIBRARY})
+                      PkgConfig::IPOPT ${OMPL_LIBRARIES} Boost::serialization Boost::filesystem Boost::system ${AMD_LIBRARY} ${LDL_LIBRARY} ${CMAKE_DL_LIBS})
 target_compile_options(vgc_core PRIVATE -Wall -Wextra)
 
 # Paths the tests and benchmarks read: the shipped robot model and the read-only shared material.

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <optional>
 
+#include "ipopt_clock.hpp"
 #include "ipopt_linear_solver.hpp"
 #include "trajopt_sqp.hpp"
 #include "vgc/errors.hpp"
@@ -35,6 +36,7 @@ using detail::Problem;
 using detail::rotationError;
 using detail::Sample;
 using detail::useLdlLinearSolver;
+using detail::useWallClockForIpopt;
 using detail::Violation;
 
 /// Ipopt set up for the convex subproblems (created and destroyed under the mutex).
@@ -42,6 +44,7 @@ class QpSolver {
  public:
   QpSolver(int print_level) {
     const std::lock_guard<std::mutex> lock(ipopt_mutex);
+    useWallClockForIpopt();
     app_ = IpoptApplicationFactory();
     auto& options = *app_->Options();
     // Every setting must take: an option this Ipopt does not know would otherwise be ignored.
@@ -78,9 +81,10 @@ class QpSolver {
   QpSolver& operator=(const QpSolver&) = delete;
 
   bool ready() const { return ready_; }
-  /// One QP within `seconds`. Debian 12's Ipopt (3.11) knows no wall-clock limit, only the CPU
-  /// time of the process (all its threads), which bounds the wall time unless other processes
-  /// take the cores.
+  /// One QP within `seconds`. Debian 12's Ipopt (3.11) knows no wall-clock limit, only
+  /// `max_cpu_time`, which is one with its timers on the wall clock (ipopt_clock.hpp). Where that
+  /// does not take, it is the CPU time of the process (all its threads), which still bounds the
+  /// wall time unless other processes take the cores.
   Ipopt::ApplicationReturnStatus solve(const Ipopt::SmartPtr<Ipopt::TNLP>& qp, double seconds) {
     app_->Options()->SetNumericValue("max_cpu_time", std::max(seconds, 1e-3));
     return app_->OptimizeTNLP(qp);

@@ -1,7 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-foreach(name robot_model kinematics inverse_kinematics collision trajectory_check ipopt_linear_solver trajopt rrt_connect)
+foreach(name robot_model kinematics inverse_kinematics collision trajectory_check ipopt_linear_solver ipopt_clock trajopt
+             rrt_connect)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE vgc_core GTest::gtest_main)
   target_compile_definitions(test_${name} PRIVATE VGC_DATA_DIR="${VGC_DATA_DIR}" VGC_SHARED_DIR="${VGC_SHARED_DIR}")
