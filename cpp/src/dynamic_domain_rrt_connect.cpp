@@ -132,19 +132,20 @@ ob::PlannerStatus DynamicDomainRRTConnect::solve(const ob::PlannerTerminationCon
     sampler_->sampleUniform(sample);
     Motion* nearest = tree->nearest(&query);
     const double distance = si_->distance(nearest->state, sample);
-    if (distance > nearest->radius) continue;  // outside the nearest node's domain: no check spent
+    if (distance > nearest->radius) {  // outside the nearest node's domain: no check spent
+      ++dropped_samples_;
+      continue;
+    }
     const double length = std::min(distance, range_);
     if (distance > range_) si_->getStateSpace()->interpolate(nearest->state, sample, range_ / distance, step);
     const ob::State* next = distance > range_ ? step : sample;
-    std::pair<ob::State*, double> last_valid{partial, 0.0};
-    if (!si_->checkMotion(nearest->state, next, last_valid)) {
+    // OMPL's checks in bisection order: a colliding motion usually fails within a few states.
+    if (!si_->checkMotion(nearest->state, next)) {
       nearest->radius =
           std::isinf(nearest->radius) ? radius : std::max(min_radius, nearest->radius * (1.0 - settings_.alpha));
-      // Halfway to where the motion met the obstacle: a node with room to be extended from.
-      const double fraction = settings_.partial_back * last_valid.second;
-      if (fraction * length >= settings_.min_partial_step * range_) {
-        si_->getStateSpace()->interpolate(nearest->state, next, fraction, partial);
-        // Checked again: the motion validator may certify motions beyond its discrete steps.
+      // A shorter step in the same direction: a node with room to be extended from.
+      if (settings_.partial_step * length >= settings_.min_partial_step * range_) {
+        si_->getStateSpace()->interpolate(nearest->state, next, settings_.partial_step, partial);
         if (si_->checkMotion(nearest->state, partial)) addMotion(tree, partial, nearest);
       }
       continue;

@@ -6,6 +6,7 @@
 #include <ompl/base/StateSampler.h>
 #include <ompl/datastructures/NearestNeighbors.h>
 
+#include <cstdint>
 #include <memory>
 
 namespace vgc::detail {
@@ -17,15 +18,15 @@ struct DynamicDomainSettings {
   double min_radius = 0.5;         ///< Smallest domain repeated failures shrink a node's to (ranges).
   double alpha = 1e-4;             ///< Relative growth (success) or shrinkage (failure) of a bounded domain.
   double tree_ratio = 1.0;         ///< Grow the smaller tree alone while the other exceeds it by this share.
-  double partial_back = 0.5;       ///< A failed extension adds the state this share of the way to its last valid one.
-  double min_partial_step = 0.05;  ///< ... when that state is at least this far from the node (ranges).
+  double partial_step = 0.5;       ///< A failed extension tries this share of its step instead (0: none).
+  double min_partial_step = 0.05;  ///< ... when that share is at least this long (ranges).
 };
 
 /// @brief RRT-Connect (Kuffner and LaValle) whose samples are rejected, before any collision
 /// check, when farther from their nearest node than that node's domain: a node on an obstacle's
 /// boundary stops drawing the Voronoi-biased samples it cannot extend towards (Yershova et al.,
 /// dynamic-domain RRTs, 2005). The smaller tree grows alone until the two are balanced, and an
-/// extension that meets an obstacle still adds a shorter step, so a tree stuck in a pocket (a goal
+/// extension that meets an obstacle tries a step half as long, so a tree stuck in a pocket (a goal
 /// between shelf boards) gets the samples and the small steps that can take it out.
 /// One uniform sample per iteration, from the space information's sampler.
 class DynamicDomainRRTConnect : public ompl::base::Planner {
@@ -36,6 +37,8 @@ class DynamicDomainRRTConnect : public ompl::base::Planner {
   ompl::base::PlannerStatus solve(const ompl::base::PlannerTerminationCondition& ptc) override;
   void clear() override;
   void setup() override;
+  /// @brief Samples dropped outside their nearest node's domain, before any check, since construction.
+  std::int64_t droppedSamples() const { return dropped_samples_; }
 
  private:
   struct Motion {
@@ -56,6 +59,7 @@ class DynamicDomainRRTConnect : public ompl::base::Planner {
   ompl::base::StateSamplerPtr sampler_;
   Tree start_tree_;
   Tree goal_tree_;
+  std::int64_t dropped_samples_ = 0;
 };
 
 }  // namespace vgc::detail

@@ -26,7 +26,7 @@ namespace vgc {
 namespace {
 
 /// A uniform sampler whose generator is seeded per query (OMPL's global seed is per process),
-/// counting its uniform samples (RRT-Connect draws one per iteration, and no other kind).
+/// counting its uniform samples (both RRT-Connects draw one per iteration, and no other kind).
 class SeededSampler : public ob::RealVectorStateSampler {
  public:
   SeededSampler(const ob::StateSpace* space, std::uint32_t seed, std::shared_ptr<std::int64_t> samples)
@@ -178,10 +178,12 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   setup.setStartState(start_state);
   setup.setGoal(goal_states);
+  std::shared_ptr<detail::DynamicDomainRRTConnect> dynamic_domain;
   if (options.dynamic_domain) {
     detail::DynamicDomainSettings settings;
     settings.range = options.range;
-    setup.setPlanner(std::make_shared<detail::DynamicDomainRRTConnect>(si, settings));
+    dynamic_domain = std::make_shared<detail::DynamicDomainRRTConnect>(si, settings);
+    setup.setPlanner(dynamic_domain);
   } else {
     auto planner = std::make_shared<og::RRTConnect>(si);
     // GNAT's pivots come from an unseeded generator, but its nearest neighbours are exact (the same
@@ -190,8 +192,10 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     if (options.range > 0.0) planner->setRange(options.range);
     setup.setPlanner(planner);
   }
+  // The budget counts the samples that cost a check: not those the variant drops unchecked.
+  auto checkedSamples = [&] { return *samples - (dynamic_domain ? dynamic_domain->droppedSamples() : 0); };
   const ob::PlannerTerminationCondition out_of_samples(
-      [&] { return options.max_samples > 0 && *samples >= options.max_samples; });
+      [&] { return options.max_samples > 0 && checkedSamples() >= options.max_samples; });
   auto certifiedPath = [&] {
     const og::PathGeometric& found = setup.getSolutionPath();
     for (std::size_t i = 0; i + 1 < found.getStateCount(); ++i) {
@@ -213,7 +217,7 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     status = ob::PlannerStatus::UNKNOWN;
   }
   validator->certifyAll(true);  // the simplifier's shortcuts are certified
-  result.samples = *samples;
+  result.samples = checkedSamples();
   // OMPL reports any early stop as a timeout (or an approximate solution): a spent budget is told apart.
   result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {

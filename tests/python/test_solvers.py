@@ -50,7 +50,7 @@ def test_same_seed_same_result(shared, solver):
 def test_the_dynamic_domain_variant_leaves_goal_pockets_ompls_rrt_connect_does_not(shared):
     """Two bookshelf goals between shelf boards (benchmarks/README.md): within one sample budget the
     dynamic-domain variant finds certified paths out of both, and OMPL's RRTConnect of neither."""
-    for index in ("0007", "0009"):
+    for index in ("0005", "0007"):
         scene, goal, _ = problem(shared, "bookshelf_small_fetch", index)
         joints = list(scene.robot.group(scene.group))
         found = {}

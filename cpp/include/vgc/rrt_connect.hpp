@@ -17,9 +17,9 @@ constexpr int kMaxRrtWaypoints = 10000;
 
 /// @brief Options of planRrtConnect; out-of-range values throw InvalidInput naming the field.
 struct RrtConnectOptions {
-  double time_limit = 1.0;      ///< Planning budget (s), at most 1e6.
-  int max_samples = 0;          ///< Sample budget (0: none); unlike time, independent of load: a seeded call repeats.
-  double range = 0.0;           ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
+  double time_limit = 1.0;  ///< Planning budget (s), at most 1e6.
+  int max_samples = 0;      ///< Budget in `samples` (0: none); unlike time, independent of load: a seeded call repeats.
+  double range = 0.0;       ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
   bool dynamic_domain = false;  ///< vgc's dynamic-domain, balanced RRT-Connect instead of OMPL's RRTConnect.
   double resolution = 0.005;    ///< Motion-check step while planning, as a fraction of the space's extent (>= 1e-4).
   bool simplify = true;         ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
@@ -35,7 +35,7 @@ struct RrtConnectResult {
   Eigen::MatrixXd trajectory;  ///< `path` resampled to `waypoints` rows (more if the path has more vertices).
   double cost = 0.0;           ///< trajectoryCost of `trajectory`.
   double planning_time = 0.0;  ///< Wall-clock time of the whole call (s).
-  std::int64_t samples = 0;    ///< States the planner sampled (one per RRT-Connect iteration).
+  std::int64_t samples = 0;    ///< Samples that cost a check (one per iteration; not the variant's dropped ones).
   int goal_index = -1;         ///< Which of the goal configurations was reached.
 };
 
