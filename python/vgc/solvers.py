@@ -16,7 +16,7 @@ from .scene_io import joint_values
 
 SOLVERS = ("trajopt", "rrt_connect", "rrt_connect_dd")
 """`rrt_connect` is OMPL's RRTConnect; `rrt_connect_dd` vgc's RRT-Connect with dynamic domains, balanced
-trees and partial extensions (on OMPL's classes), for goals in pockets such as between shelf boards."""
+trees and half steps (on OMPL's classes), for goals in pockets such as between shelf boards."""
 RRT_SOLVERS = ("rrt_connect", "rrt_connect_dd")
 
 
