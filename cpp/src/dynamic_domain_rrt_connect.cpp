@@ -65,11 +65,10 @@ DynamicDomainRRTConnect::Motion* DynamicDomainRRTConnect::addMotion(Tree& tree, 
   return motion;
 }
 
-bool DynamicDomainRRTConnect::connect(Tree& tree, const ob::State* target, Motion*& reached) {
+bool DynamicDomainRRTConnect::connect(Tree& tree, const ob::State* target, ob::State* step, Motion*& reached) {
   Motion query;
   query.state = const_cast<ob::State*>(target);
   reached = tree->nearest(&query);
-  ob::State* step = si_->allocState();
   bool arrived = false;
   while (!arrived) {
     const double distance = si_->distance(reached->state, target);
@@ -82,7 +81,6 @@ bool DynamicDomainRRTConnect::connect(Tree& tree, const ob::State* target, Motio
     }
     reached = addMotion(tree, next, reached);
   }
-  si_->freeState(step);
   return arrived;
 }
 
@@ -153,7 +151,7 @@ ob::PlannerStatus DynamicDomainRRTConnect::solve(const ob::PlannerTerminationCon
     if (!std::isinf(nearest->radius)) nearest->radius *= 1.0 + settings_.alpha;
     Motion* added = addMotion(tree, next, nearest);
     Motion* reached = nullptr;
-    if (connect(other, added->state, reached)) {
+    if (connect(other, added->state, step, reached)) {
       // `reached` repeats `added`'s state, so the goal side of the path starts at a parent.
       start_end = grow_start ? added : reached;
       goal_end = grow_start ? reached->parent : added->parent;

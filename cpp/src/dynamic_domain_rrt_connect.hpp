@@ -1,6 +1,6 @@
 #pragma once
 /// @file dynamic_domain_rrt_connect.hpp
-/// @brief RRT-Connect with dynamic domains and balanced trees, on OMPL's planner classes.
+/// @brief RRT-Connect with dynamic domains, balanced trees and half steps, on OMPL's planner classes.
 
 #include <ompl/base/Planner.h>
 #include <ompl/base/StateSampler.h>
@@ -49,9 +49,9 @@ class DynamicDomainRRTConnect : public ompl::base::Planner {
   using Tree = std::shared_ptr<ompl::NearestNeighbors<Motion*>>;
 
   Motion* addMotion(Tree& tree, const ompl::base::State* state, Motion* parent);
-  /// Steps from the nearest node of `tree` towards `target`, one range at a time, adding every valid
-  /// step; true once `target` itself is reached.
-  bool connect(Tree& tree, const ompl::base::State* target, Motion*& reached);
+  /// Steps from the nearest node of `tree` towards `target`, one range at a time (`step` holds
+  /// each), adding every valid step; true once `target` itself is reached.
+  bool connect(Tree& tree, const ompl::base::State* target, ompl::base::State* step, Motion*& reached);
   void freeMemory();
 
   DynamicDomainSettings settings_;
