@@ -48,17 +48,24 @@ bool collide(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const
   return result.isCollision();
 }
 
-/// A lower bound on the distance between two shapes: the gap between their axis-aligned boxes.
-double boxGap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
-  const Eigen::Vector3d gap = (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0);
-  return gap.norm();
+/// Whether the gap between two axis-aligned boxes, a lower bound on the distance between what
+/// they hold, exceeds `cutoff` (not negative).
+bool boxesApart(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double cutoff) {
+  double squared = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double gap = std::max(a.min()[k] - b.max()[k], b.min()[k] - a.max()[k]);
+    if (gap > cutoff) return true;
+    if (gap > 0.0) squared += gap * gap;
+  }
+  return squared > cutoff * cutoff;
 }
 
 /// The widest separating-axis gap between two oriented boxes (poses and half extents): the face
 /// normals of each and the 9 cross products of their edges. Along any unit axis, the distance
-/// between two sets is at least the gap between their projections.
+/// between two sets is at least the gap between their projections. The search stops at the first
+/// gap beyond `enough`, for a caller asking only whether the widest one is.
 double orientedBoxGap(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a, const Eigen::Isometry3d& pose_b,
-                      const Eigen::Vector3d& half_b) {
+                      const Eigen::Vector3d& half_b, double enough = INFINITY) {
   const Eigen::Matrix3d rotation = pose_a.linear().transpose() * pose_b.linear();  // b's axes in a's frame
   const Eigen::Matrix3d magnitude = rotation.cwiseAbs();
   const Eigen::Vector3d offset = pose_a.linear().transpose() * (pose_b.translation() - pose_a.translation());
@@ -67,14 +74,20 @@ double orientedBoxGap(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& ha
     gap = std::max(gap, std::abs(offset[i]) - half_a[i] - magnitude.row(i).dot(half_b));
     gap = std::max(gap, std::abs(rotation.col(i).dot(offset)) - magnitude.col(i).dot(half_a) - half_b[i]);
   }
+  if (gap > enough) return gap;
+  // Axis a_i x b_j, in a's frame (0 in component i, -R(i2, j) in i1, R(i1, j) in i2) and, as
+  // (R^T a_i) x e_j, in b's frame (|R(i, j2)| in j1, |R(i, j1)| in j2): Gottschalk's closed forms.
   for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
     for (int j = 0; j < 3; ++j) {
-      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(i).cross(rotation.col(j));
-      const double length = axis.norm();
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double length = std::sqrt(rotation(i1, j) * rotation(i1, j) + rotation(i2, j) * rotation(i2, j));
       if (length < 1e-6) continue;  // parallel edges: a face normal above separates as well
-      const double radius_a = axis.cwiseAbs().dot(half_a);
-      const double radius_b = (rotation.transpose() * axis).cwiseAbs().dot(half_b);
-      gap = std::max(gap, (std::abs(axis.dot(offset)) - radius_a - radius_b) / length);
+      const double radius_a = half_a[i1] * magnitude(i2, j) + half_a[i2] * magnitude(i1, j);
+      const double radius_b = half_b[j1] * magnitude(i, j2) + half_b[j2] * magnitude(i, j1);
+      const double centre = std::abs(offset[i2] * rotation(i1, j) - offset[i1] * rotation(i2, j));
+      gap = std::max(gap, (centre - radius_a - radius_b) / length);
+      if (gap > enough) return gap;
     }
   }
   return gap;
@@ -98,74 +111,71 @@ void closestSegmentPoints(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, 
   on_q = q0 + t * d2;
 }
 
-/// The 12 edges of a box as segments, in the frame its pose maps to.
-std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 12> boxEdges(const Eigen::Isometry3d& pose,
-                                                                     const Eigen::Vector3d& half) {
-  std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 12> edges;
-  int n = 0;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int j = (axis + 1) % 3, k = (axis + 2) % 3;
-    for (const double sj : {-1.0, 1.0}) {
-      for (const double sk : {-1.0, 1.0}) {
-        Eigen::Vector3d corner = Eigen::Vector3d::Zero();
-        corner[j] = sj * half[j], corner[k] = sk * half[k];
-        corner[axis] = -half[axis];
-        const Eigen::Vector3d from = pose * corner;
-        corner[axis] = half[axis];
-        edges[n++] = {from, pose * corner};
-      }
-    }
+/// The 8 vertices of a box in the frame its pose maps to; vertex v has +half along axis k where
+/// bit k of v is set.
+std::array<Eigen::Vector3d, 8> boxVertices(const Eigen::Isometry3d& pose, const Eigen::Vector3d& half) {
+  std::array<Eigen::Vector3d, 8> vertices;
+  for (int v = 0; v < 8; ++v) {
+    vertices[v] = pose * Eigen::Vector3d((v & 1) ? half.x() : -half.x(), (v & 2) ? half.y() : -half.y(),
+                                         (v & 4) ? half.z() : -half.z());
   }
-  return edges;
+  return vertices;
 }
 
 /// The exact distance between two disjoint boxes, with its witness points. The closest points of
 /// two convex polytopes lie on a vertex of one (against the other solid box) or on an edge of each,
 /// so the minimum over those is exact; FCL 0.7's GJK is not, and returns up to twice the distance
 /// of exactly aligned boxes (docs/collision.md). The search ends once it reaches `lower_bound`
-/// (orientedBoxGap): nothing can come nearer.
+/// (orientedBoxGap): nothing can come nearer. Candidates compare by squared distance.
 double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3d& half_a,
                            const Eigen::Isometry3d& pose_b, const Eigen::Vector3d& half_b, double lower_bound,
                            Eigen::Vector3d& point_a, Eigen::Vector3d& point_b) {
-  double best = INFINITY;
-  auto consider = [&](const Eigen::Vector3d& on_a, const Eigen::Vector3d& on_b) {
-    const double distance = (on_a - on_b).norm();
-    if (distance < best) best = distance, point_a = on_a, point_b = on_b;
-  };
-  // A vertex of one box against the other solid box: clamp it in that box's frame.
-  auto vertices = [&](const Eigen::Isometry3d& pose, const Eigen::Vector3d& half, const Eigen::Isometry3d& other,
-                      const Eigen::Vector3d& other_half, bool first) {
-    const Eigen::Isometry3d into_other = other.inverse() * pose;
-    for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector3d local((corner & 1) ? half.x() : -half.x(), (corner & 2) ? half.y() : -half.y(),
-                                  (corner & 4) ? half.z() : -half.z());
-      const Eigen::Vector3d in_other = into_other * local;
+  const auto vertices_a = boxVertices(pose_a, half_a), vertices_b = boxVertices(pose_b, half_b);
+  double best_squared = INFINITY;
+  // A vertex of one box against the other solid box: clamp it in that box's frame, where the
+  // distance is the same.
+  auto vertices = [&](const std::array<Eigen::Vector3d, 8>& corners, const Eigen::Isometry3d& other,
+                      const Eigen::Vector3d& other_half, Eigen::Vector3d& on_this, Eigen::Vector3d& on_other) {
+    const Eigen::Isometry3d into_other = other.inverse();
+    for (const Eigen::Vector3d& corner : corners) {
+      const Eigen::Vector3d in_other = into_other * corner;
       const Eigen::Vector3d clamped = in_other.cwiseMax(-other_half).cwiseMin(other_half);
-      if (first) {
-        consider(pose * local, other * clamped);
-      } else {
-        consider(other * clamped, pose * local);
-      }
+      const double squared = (in_other - clamped).squaredNorm();
+      if (squared < best_squared) best_squared = squared, on_this = corner, on_other = other * clamped;
     }
   };
-  vertices(pose_a, half_a, pose_b, half_b, true);
-  vertices(pose_b, half_b, pose_a, half_a, false);
+  vertices(vertices_a, pose_b, half_b, point_a, point_b);
+  vertices(vertices_b, pose_a, half_a, point_b, point_a);
   // Within rounding of the bound, the nearest vertex is the answer (a face faces it).
   const double reached = lower_bound + 1e-12;
+  double best = std::sqrt(best_squared);
   if (best <= reached) return best;
-  const auto edges_a = boxEdges(pose_a, half_a), edges_b = boxEdges(pose_b, half_b);
+  // Edge k runs along axis k / 4, from vertex v (bit k / 4 clear) to v with that bit set.
+  auto edge = [](int k) {
+    const int axis = k / 4, bit = 1 << axis;
+    const int low = ((k % 4) & (bit - 1)) | (((k % 4) >> axis) << (axis + 1));  // k % 4, a 0 inserted at bit `axis`
+    return std::pair<int, int>{low, low | bit};
+  };
+  std::array<Eigen::Vector3d, 12> middles_b;
+  for (int j = 0; j < 12; ++j) {
+    const auto [from, to] = edge(j);
+    middles_b[j] = 0.5 * (vertices_b[from] + vertices_b[to]);
+  }
   Eigen::Vector3d on_a, on_b;
   for (int i = 0; i < 12; ++i) {
-    const auto& [a0, a1] = edges_a[i];
-    const Eigen::Vector3d middle_a = 0.5 * (a0 + a1);
+    const auto [a0, a1] = edge(i);
+    const Eigen::Vector3d middle_a = 0.5 * (vertices_a[a0] + vertices_a[a1]);
     for (int j = 0; j < 12; ++j) {
-      const auto& [b0, b1] = edges_b[j];
-      // Edges whose enclosing spheres lie farther apart than the best so far cannot do better
-      // (boxEdges lists the edges along x, then y, then z, four each).
-      if ((middle_a - 0.5 * (b0 + b1)).norm() - half_a[i / 4] - half_b[j / 4] >= best) continue;
-      closestSegmentPoints(a0, a1, b0, b1, on_a, on_b);
-      consider(on_a, on_b);
-      if (best <= reached) return best;
+      // Edges whose enclosing spheres lie farther apart than the best so far cannot do better.
+      const double reach = best + half_a[i / 4] + half_b[j / 4];
+      if ((middle_a - middles_b[j]).squaredNorm() >= reach * reach) continue;
+      const auto [b0, b1] = edge(j);
+      closestSegmentPoints(vertices_a[a0], vertices_a[a1], vertices_b[b0], vertices_b[b1], on_a, on_b);
+      const double squared = (on_a - on_b).squaredNorm();
+      if (squared < best_squared) {
+        best_squared = squared, best = std::sqrt(squared), point_a = on_a, point_b = on_b;
+        if (best <= reached) return best;
+      }
     }
   }
   return best;
@@ -314,14 +324,15 @@ struct CollisionModel::Impl {
   /// Whether the broad phase proves primitive i more than `cutoff` from the obstacle: the gap of
   /// their axis-aligned boxes, then of their oriented boxes (cutoff 0: disjoint).
   bool apart(const Placed& placed, std::size_t i, const Obstacle& obstacle, double cutoff) const {
-    return boxGap(placed.boxes[i], obstacle.box) > cutoff ||
-           orientedBoxGap(placed.poses[i], primitives[i].half_extent, obstacle.pose, obstacle.half_extent) > cutoff;
+    return boxesApart(placed.boxes[i], obstacle.box, cutoff) ||
+           orientedBoxGap(placed.poses[i], primitives[i].half_extent, obstacle.pose, obstacle.half_extent, cutoff) >
+               cutoff;
   }
   /// The same for primitives a and b.
   bool apart(const Placed& placed, std::size_t a, std::size_t b, double cutoff) const {
-    return boxGap(placed.boxes[a], placed.boxes[b]) > cutoff ||
-           orientedBoxGap(placed.poses[a], primitives[a].half_extent, placed.poses[b], primitives[b].half_extent) >
-               cutoff;
+    return boxesApart(placed.boxes[a], placed.boxes[b], cutoff) ||
+           orientedBoxGap(placed.poses[a], primitives[a].half_extent, placed.poses[b], primitives[b].half_extent,
+                          cutoff) > cutoff;
   }
 };
 

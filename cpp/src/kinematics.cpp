@@ -3,44 +3,34 @@
 #include "vgc/errors.hpp"
 
 namespace vgc {
-namespace {
-
-Eigen::Isometry3d toEigen(const KDL::Frame& frame) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) pose.linear()(r, c) = frame.M(r, c);
-    pose.translation()[r] = frame.p[r];
-  }
-  return pose;
-}
-
-Eigen::Vector3d toEigen(const KDL::Vector& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
-
-/// A link's pose in its parent's frame. Not KDL::Segment::pose: KDL::Joint caches its last rotation
-/// in mutable members, a data race when threads share a robot (seen: wrong poses under two threads).
-KDL::Frame localPose(const Link& link, double position) {
-  const KDL::Joint& joint = link.segment.getJoint();
-  switch (joint.getType()) {
-    case KDL::Joint::RotAxis:
-      return KDL::Frame(KDL::Rotation::Rot2(joint.JointAxis(), position) * link.origin.M, link.origin.p);
-    case KDL::Joint::TransAxis:
-      return KDL::Frame(link.origin.M, link.origin.p + joint.JointAxis() * position);
-    default:
-      return link.origin;
-  }
-}
-
-}  // namespace
 
 std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q) {
   robot.checkConfiguration(q);
   const auto& links = robot.links();
   std::vector<Eigen::Isometry3d> poses(links.size());
+  // Each link's pose in its parent's frame: its origin, turned about (or slid along) the joint axis,
+  // which passes through the origin. Not KDL::Segment::pose: KDL::Joint caches its last rotation in
+  // mutable members, a data race when threads share a robot (seen: wrong poses under two threads).
   for (std::size_t i = 0; i < links.size(); ++i) {
     const Link& link = links[i];
-    const double position = link.joint >= 0 ? q[link.joint] : 0.0;
-    const Eigen::Isometry3d local = toEigen(localPose(link, position));
-    poses[i] = link.parent >= 0 ? poses[link.parent] * local : local;
+    Eigen::Matrix3d rotation = link.origin_pose.linear();
+    Eigen::Vector3d translation = link.origin_pose.translation();
+    if (link.joint >= 0 && link.prismatic) {
+      translation += q[link.joint] * link.axis;
+    } else if (link.joint >= 0) {
+      rotation = Eigen::AngleAxisd(q[link.joint], link.axis).toRotationMatrix() * rotation;
+    }
+    Eigen::Isometry3d& pose = poses[i];
+    if (link.parent >= 0) {
+      const Eigen::Isometry3d& parent = poses[link.parent];
+      pose.linear().noalias() = parent.linear() * rotation;
+      pose.translation().noalias() = parent.linear() * translation;
+      pose.translation() += parent.translation();
+    } else {
+      pose.linear() = rotation;
+      pose.translation() = translation;
+    }
+    pose.makeAffine();
   }
   return poses;
 }
@@ -60,12 +50,11 @@ Jacobian pointJacobian(const RobotModel& robot, const std::vector<Eigen::Isometr
   for (int joint : robot.chain(link)) {
     const Link& child = robot.links()[robot.joints()[joint].child_link];
     const Eigen::Isometry3d& parent = poses[child.parent];
-    const KDL::Joint& kdl_joint = child.segment.getJoint();
-    const Eigen::Vector3d axis = parent.linear() * toEigen(kdl_joint.JointAxis());
-    if (robot.joints()[joint].type == JointType::Prismatic) {
+    const Eigen::Vector3d axis = parent.linear() * child.axis;
+    if (child.prismatic) {
       result.block<3, 1>(0, joint) = axis;
     } else {
-      const Eigen::Vector3d origin = parent * toEigen(kdl_joint.JointOrigin());
+      const Eigen::Vector3d origin = parent * child.origin_pose.translation();
       result.block<3, 1>(0, joint) = axis.cross(point - origin);
       result.block<3, 1>(3, joint) = axis;
     }

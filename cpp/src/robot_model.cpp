@@ -291,6 +291,15 @@ class RobotModelReader {
     }
     entry.segment = KDL::Segment(link.name, kdl_joint, origin);
     entry.origin = origin;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) entry.origin_pose.linear()(r, c) = origin.M(r, c);
+      entry.origin_pose.translation()[r] = origin.p[r];
+    }
+    if (entry.joint >= 0) {
+      const KDL::Vector axis = kdl_joint.JointAxis();  // KDL's unit axis, so both models agree
+      entry.axis = Eigen::Vector3d(axis.x(), axis.y(), axis.z());
+      entry.prismatic = kdl_joint.getType() == KDL::Joint::TransAxis;
+    }
     if (parent >= 0) model.tree_.addSegment(entry.segment, model.links_[parent].name);
     for (std::size_t i = 0; i < link.collision_array.size(); ++i) {
       const auto& collision = link.collision_array[i];

@@ -113,6 +113,53 @@ TEST(SeparationLowerBound, NeverExceedsTheDistance) {
   EXPECT_GT(separated, 1000);  // the bound proves separation for many of the pairs
 }
 
+TEST(SeparationLowerBound, IsTheWidestGapBetweenTheBoxesVertexProjections) {
+  // Independent truth: project both boxes' 8 vertices on each of the 15 axes (3 face normals of
+  // each box, and the 9 normalised cross products of their edges) and take the widest gap.
+  std::mt19937_64 generator(11);
+  std::uniform_real_distribution<double> size(0.02, 0.4), position(-0.5, 0.5), unit(-1.0, 1.0);
+  auto randomBox = [&] {
+    Primitive box{Shape::box(size(generator), size(generator), size(generator)), Eigen::Isometry3d::Identity()};
+    const Eigen::Quaterniond turn(Eigen::Vector4d(unit(generator), unit(generator), unit(generator), unit(generator)));
+    box.pose.linear() = turn.normalized().toRotationMatrix();
+    box.pose.translation() = Eigen::Vector3d(position(generator), position(generator), position(generator));
+    return box;
+  };
+  auto vertices = [](const Primitive& box) {
+    std::vector<Eigen::Vector3d> corners;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d sign((corner & 1) ? 1.0 : -1.0, (corner & 2) ? 1.0 : -1.0, (corner & 4) ? 1.0 : -1.0);
+      corners.push_back(box.pose * (0.5 * sign.cwiseProduct(box.shape.box_size)));
+    }
+    return corners;
+  };
+  int edge_axis_widest = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Primitive a = randomBox(), b = randomBox();
+    const auto corners_a = vertices(a), corners_b = vertices(b);
+    std::vector<Eigen::Vector3d> axes;
+    for (int i = 0; i < 3; ++i) axes.push_back(a.pose.linear().col(i)), axes.push_back(b.pose.linear().col(i));
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        const Eigen::Vector3d axis = a.pose.linear().col(i).cross(b.pose.linear().col(j));
+        if (axis.norm() > 1e-6) axes.push_back(axis.normalized());
+      }
+    }
+    double widest = 0.0;
+    bool from_edges = false;
+    for (std::size_t k = 0; k < axes.size(); ++k) {
+      double min_a = INFINITY, max_a = -INFINITY, min_b = INFINITY, max_b = -INFINITY;
+      for (const auto& v : corners_a) min_a = std::min(min_a, v.dot(axes[k])), max_a = std::max(max_a, v.dot(axes[k]));
+      for (const auto& v : corners_b) min_b = std::min(min_b, v.dot(axes[k])), max_b = std::max(max_b, v.dot(axes[k]));
+      const double gap = std::max(min_b - max_a, min_a - max_b);
+      if (gap > widest) widest = gap, from_edges = k >= 6;
+    }
+    EXPECT_NEAR(separationLowerBound(a, b), widest, 1e-12) << "trial " << trial;
+    edge_axis_widest += from_edges;
+  }
+  EXPECT_GT(edge_axis_widest, 100);  // the edge axes' closed forms decide many of the trials
+}
+
 TEST(SeparationLowerBound, IsExactAcrossFacesAndAcrossCrossingEdges) {
   for (const double gap : {0.0, 0.01, 0.2}) {
     // Face to face along x.

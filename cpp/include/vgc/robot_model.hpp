@@ -29,13 +29,16 @@ struct Joint {
 
 /// @brief A link of the tree; links are stored parents before children.
 struct Link {
-  std::string name;                  ///< URDF name.
-  int parent = -1;                   ///< Parent link index (-1 for the root).
-  int joint = -1;                    ///< Index of the movable joint above this link (-1 if fixed or root).
-  std::string parent_joint;          ///< Name of the URDF joint above this link (empty for the root).
-  KDL::Segment segment;              ///< Joint and fixed offset from the parent link frame.
-  KDL::Frame origin;                 ///< This link's frame in its parent's with the joint at zero.
-  std::vector<Primitive> collision;  ///< Collision primitives in the link frame.
+  std::string name;          ///< URDF name.
+  int parent = -1;           ///< Parent link index (-1 for the root).
+  int joint = -1;            ///< Index of the movable joint above this link (-1 if fixed or root).
+  std::string parent_joint;  ///< Name of the URDF joint above this link (empty for the root).
+  KDL::Segment segment;      ///< Joint and fixed offset from the parent link frame.
+  KDL::Frame origin;         ///< This link's frame in its parent's with the joint at zero.
+  Eigen::Isometry3d origin_pose = Eigen::Isometry3d::Identity();  ///< `origin` as Eigen (forward kinematics).
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();  ///< Movable joint: unit axis, parent frame, through the origin.
+  bool prismatic = false;                          ///< Movable joint: slides along `axis` (else turns about it).
+  std::vector<Primitive> collision;                ///< Collision primitives in the link frame.
 };
 
 /// @brief A robot: kinematic tree (KDL, built from urdfdom), joints, planning groups, collision data.
