@@ -11,6 +11,7 @@ endif()
 
 option(VGC_BUILD_TESTS "Build the C++ tests (ctest)" ON)
 option(VGC_BUILD_PYTHON "Build the _core Python module" OFF)
+option(VGC_BUILD_BENCHMARKS "Build the C++ benchmarks (benchmarks/*.cpp)" OFF)
 option(VGC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(VGC_SANITIZE)
@@ -63,6 +64,12 @@ set(VGC_SHARED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared)
 if(VGC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
+endif()
+
+if(VGC_BUILD_BENCHMARKS)
+  add_executable(ipopt_iteration benchmarks/ipopt_iteration.cpp)
+  target_include_directories(ipopt_iteration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
+  target_link_libraries(ipopt_iteration PRIVATE vgc_core)
 endif()
 
 

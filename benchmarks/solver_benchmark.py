@@ -6,6 +6,9 @@ from the straight line and from either one's path. Success means the dense check
 one table; --out writes every run as JSON lines.
 
     python benchmarks/solver_benchmark.py [--problems 10] [--seeds 1] [--waypoints 25]
+        [--scenarios table_pick_fetch,box_fetch] [--methods trajopt/rrt_connect,...]
+
+--scenarios and --methods (solver/initial, as in the table) run a part, e.g. for a profiler.
 """
 
 import argparse
@@ -60,15 +63,31 @@ def problem_arguments(description: str, time_limit: float) -> argparse.ArgumentP
     return parser
 
 
+def chosen(text: str, allowed, option: str, parser: argparse.ArgumentParser) -> list:
+    """The comma-separated names of `text`, each one of `allowed` (else a usage error naming `option`)."""
+    names = [name for name in text.split(",") if name]
+    unknown = [name for name in names if name not in allowed]
+    if unknown or not names:
+        parser.error(f"{option}: {', '.join(unknown) or 'none given'}; choose from {', '.join(allowed)}")
+    return names
+
+
 def main():
     parser = problem_arguments(__doc__, time_limit=10.0)
     parser.add_argument("--seeds", type=int, default=1, help="seeds per problem, from --seed on")
+    parser.add_argument(
+        "--scenarios", default=",".join(SCENARIOS), help="comma-separated, from " + ", ".join(SCENARIOS)
+    )
+    methods = ",".join(f"{solver}/{initial}" for solver, initial in METHODS)
+    parser.add_argument("--methods", default=methods, help="comma-separated, from " + methods)
     args = parser.parse_args()
+    scenarios = chosen(args.scenarios, SCENARIOS, "--scenarios", parser)
+    chosen_methods = [tuple(m.split("/")) for m in chosen(args.methods, methods.split(","), "--methods", parser)]
     runs = []
     started = time.perf_counter()
-    for scenario in SCENARIOS:
+    for scenario in scenarios:
         for task, scene, goal in collision_free_problems(scenario, args.problems):
-            for seed, (solver, initial) in itertools.product(range(args.seed, args.seed + args.seeds), METHODS):
+            for seed, (solver, initial) in itertools.product(range(args.seed, args.seed + args.seeds), chosen_methods):
                 result = solve(scene, goal, solver, seed, args.waypoints, args.time_limit, initial=initial)
                 runs.append(
                     {
@@ -88,8 +107,8 @@ def main():
     print(f"machine: {platform.machine()} {platform.system()} {platform.release()}; {wall:.0f} s in all")
     print("| scenario | method | success | median time (s) | median cost (successes) |")
     print("|---|---|---|---|---|")
-    for scenario in SCENARIOS:
-        for solver, initial in METHODS:
+    for scenario in scenarios:
+        for solver, initial in chosen_methods:
             rows = [r for r in runs if r["scenario"] == scenario and r["method"] == f"{solver}/{initial}"]
             ok = [r for r in rows if r["success"]]
             cost = f"{np.median([r['cost'] for r in ok]):.2f}" if ok else "-"
