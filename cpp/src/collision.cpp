@@ -150,26 +150,20 @@ double disjointBoxDistance(const Eigen::Isometry3d& pose_a, const Eigen::Vector3
   const double reached = lower_bound + 1e-12;
   double best = std::sqrt(best_squared);
   if (best <= reached) return best;
-  // Edge k runs along axis k / 4, from vertex v (bit k / 4 clear) to v with that bit set.
-  auto edge = [](int k) {
-    const int axis = k / 4, bit = 1 << axis;
-    const int low = ((k % 4) & (bit - 1)) | (((k % 4) >> axis) << (axis + 1));  // k % 4, a 0 inserted at bit `axis`
-    return std::pair<int, int>{low, low | bit};
-  };
+  // The 12 edges as vertex pairs (boxVertices' numbering): along x, then y, then z, four each.
+  static constexpr std::array<std::pair<int, int>, 12> kEdges = {
+      {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
   std::array<Eigen::Vector3d, 12> middles_b;
-  for (int j = 0; j < 12; ++j) {
-    const auto [from, to] = edge(j);
-    middles_b[j] = 0.5 * (vertices_b[from] + vertices_b[to]);
-  }
+  for (int j = 0; j < 12; ++j) middles_b[j] = 0.5 * (vertices_b[kEdges[j].first] + vertices_b[kEdges[j].second]);
   Eigen::Vector3d on_a, on_b;
   for (int i = 0; i < 12; ++i) {
-    const auto [a0, a1] = edge(i);
+    const auto [a0, a1] = kEdges[i];
     const Eigen::Vector3d middle_a = 0.5 * (vertices_a[a0] + vertices_a[a1]);
     for (int j = 0; j < 12; ++j) {
       // Edges whose enclosing spheres lie farther apart than the best so far cannot do better.
       const double reach = best + half_a[i / 4] + half_b[j / 4];
       if ((middle_a - middles_b[j]).squaredNorm() >= reach * reach) continue;
-      const auto [b0, b1] = edge(j);
+      const auto [b0, b1] = kEdges[j];
       closestSegmentPoints(vertices_a[a0], vertices_a[a1], vertices_b[b0], vertices_b[b1], on_a, on_b);
       const double squared = (on_a - on_b).squaredNorm();
       if (squared < best_squared) {
