@@ -1,5 +1,5 @@
-// Ipopt's own cost per interior-point iteration, set up as solveTrajOpt's QPs are (vgc's linear
-// solver and clock, the same options that matter): a QP of `n` box-bounded variables,
+// Ipopt's own cost per interior-point iteration, set up as solveTrajOpt's QPs are (setQpOptions,
+// vgc's linear solver and clock): a QP of `n` box-bounded variables,
 // min sum (x_i - 0.3)^2 over [-1, 1], solved `repeats` times, once stopped before its first
 // iteration (setup alone) and once to convergence. Build with -DVGC_BUILD_BENCHMARKS=ON:
 //
@@ -13,7 +13,7 @@
 #include <cstdlib>
 
 #include "ipopt_clock.hpp"
-#include "ipopt_linear_solver.hpp"
+#include "trajopt_sqp.hpp"
 
 namespace {
 
@@ -84,16 +84,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   vgc::detail::useWallClockForIpopt();
-  vgc::detail::useLdlLinearSolver();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto& options = *app->Options();
-  options.SetStringValue("sb", "yes");
-  options.SetIntegerValue("print_level", 0);
-  options.SetStringValue("linear_solver", vgc::detail::kLdlLinearSolver);
-  options.SetStringValue("mehrotra_algorithm", "no");
-  options.SetNumericValue("mu_init", 1e-3);
-  options.SetStringValue("hessian_constant", "yes");
-  if (app->Initialize() != Ipopt::Solve_Succeeded) return 1;
+  if (!vgc::detail::setQpOptions(options, 0) || app->Initialize() != Ipopt::Solve_Succeeded) return 1;
   options.SetIntegerValue("max_iter", 0);
   const auto [setup, none] = measure(*app, n, repeats);
   options.SetIntegerValue("max_iter", 200);

@@ -21,6 +21,38 @@
 
 namespace vgc {
 
+namespace detail {
+
+bool setQpOptions(Ipopt::OptionsList& options, int print_level) {
+  // Every setting must take: an option this Ipopt does not know would otherwise be ignored.
+  bool set = true;
+  set &= options.SetStringValue("sb", "yes");
+  set &= options.SetIntegerValue("print_level", std::max(0, print_level - 1));
+  set &= options.SetStringValue("option_file_name", "");  // no ipopt.opt from the working directory
+  // Consecutive QPs of the SQP start near their solution: a small initial barrier parameter
+  // (Ipopt's default is 0.1) with the monotone update halves the interior-point iterations;
+  // measured on the TrajOpt runs of the paper's scenes: 2.4x less solve time than Mehrotra's
+  // predictor-corrector, at the same success and costs within 1% (median).
+  set &= options.SetStringValue("mehrotra_algorithm", "no");
+  set &= options.SetNumericValue("mu_init", 1e-3);
+  useLdlLinearSolver();
+  set &= options.SetStringValue("linear_solver", kLdlLinearSolver);
+  set &= options.SetNumericValue("ma27_la_init_factor", 1.0);  // the analysis asks for exactly what it needs
+  set &= options.SetNumericValue("ma27_liw_init_factor", 1.0);
+  // Neither Ipopt's least-squares multiplier estimate nor a compulsory refinement step per solve:
+  // the same outcomes and, with vgc's solver, times within the noise (with MUMPS: 21-32% less).
+  set &= options.SetNumericValue("constr_mult_init_max", 0.0);
+  set &= options.SetIntegerValue("min_refinement_steps", 0);
+  set &= options.SetStringValue("hessian_constant", "yes");
+  set &= options.SetStringValue("jac_c_constant", "yes");
+  set &= options.SetStringValue("jac_d_constant", "yes");
+  set &= options.SetNumericValue("tol", 1e-4);
+  set &= options.SetIntegerValue("max_iter", 200);
+  return set;
+}
+
+}  // namespace detail
+
 namespace {
 
 /// Guards setting up and tearing down Ipopt applications, which Ipopt 3.11 does not document as
@@ -30,12 +62,11 @@ std::mutex ipopt_mutex;
 
 using detail::ConvexSubproblem;
 using detail::costMatrix;
-using detail::kLdlLinearSolver;
 using detail::Linearisation;
 using detail::Problem;
 using detail::rotationError;
 using detail::Sample;
-using detail::useLdlLinearSolver;
+using detail::setQpOptions;
 using detail::useWallClockForIpopt;
 using detail::Violation;
 
@@ -46,32 +77,7 @@ class QpSolver {
     const std::lock_guard<std::mutex> lock(ipopt_mutex);
     useWallClockForIpopt();
     app_ = IpoptApplicationFactory();
-    auto& options = *app_->Options();
-    // Every setting must take: an option this Ipopt does not know would otherwise be ignored.
-    bool set = true;
-    set &= options.SetStringValue("sb", "yes");
-    set &= options.SetIntegerValue("print_level", std::max(0, print_level - 1));
-    set &= options.SetStringValue("option_file_name", "");  // no ipopt.opt from the working directory
-    // Consecutive QPs of the SQP start near their solution: a small initial barrier parameter
-    // (Ipopt's default is 0.1) with the monotone update halves the interior-point iterations;
-    // measured on the TrajOpt runs of the paper's scenes: 2.4x less solve time than Mehrotra's
-    // predictor-corrector, at the same success and costs within 1% (median).
-    set &= options.SetStringValue("mehrotra_algorithm", "no");
-    set &= options.SetNumericValue("mu_init", 1e-3);
-    useLdlLinearSolver();
-    set &= options.SetStringValue("linear_solver", kLdlLinearSolver);
-    set &= options.SetNumericValue("ma27_la_init_factor", 1.0);  // the analysis asks for exactly what it needs
-    set &= options.SetNumericValue("ma27_liw_init_factor", 1.0);
-    // Neither Ipopt's least-squares multiplier estimate nor a compulsory refinement step per solve:
-    // the same outcomes and, with vgc's solver, times within the noise (with MUMPS: 21-32% less).
-    set &= options.SetNumericValue("constr_mult_init_max", 0.0);
-    set &= options.SetIntegerValue("min_refinement_steps", 0);
-    set &= options.SetStringValue("hessian_constant", "yes");
-    set &= options.SetStringValue("jac_c_constant", "yes");
-    set &= options.SetStringValue("jac_d_constant", "yes");
-    set &= options.SetNumericValue("tol", 1e-4);
-    set &= options.SetIntegerValue("max_iter", 200);
-    ready_ = set && app_->Initialize() == Ipopt::Solve_Succeeded;
+    ready_ = setQpOptions(*app_->Options(), print_level) && app_->Initialize() == Ipopt::Solve_Succeeded;
   }
   ~QpSolver() {
     const std::lock_guard<std::mutex> lock(ipopt_mutex);

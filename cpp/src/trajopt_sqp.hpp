@@ -1,6 +1,7 @@
 #pragma once
 // Internal to vgc_core (and its tests): the sequential convex optimisation behind solveTrajOpt.
 
+#include <IpOptionsList.hpp>
 #include <IpTNLP.hpp>
 #include <algorithm>
 #include <array>
@@ -19,6 +20,10 @@ using Ipopt::Index;
 using Ipopt::Number;
 constexpr double kInfinity = 1e19;        // Ipopt's default "no bound"
 constexpr std::size_t kMaxQpRows = 2000;  // collision rows per QP (see ConvexSubproblem)
+
+/// Sets Ipopt up for ConvexSubproblem (vgc's linear solver included; the caller initialises the
+/// application). False when Ipopt rejects a setting.
+bool setQpOptions(Ipopt::OptionsList& options, int print_level);
 
 /// N x N matrix P with cost = sum over joints of q^T P q (q: one joint's column of waypoints).
 inline Eigen::MatrixXd costMatrix(int n, const CostWeights& weights) {
