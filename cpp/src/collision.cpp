@@ -247,6 +247,14 @@ Eigen::Vector3d halfExtent(const Shape& shape) {
   return half;
 }
 
+/// `result` = `a` * `b`, by parts: Eigen multiplies two isometries as 4 x 4 matrices.
+void compose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, Eigen::Isometry3d& result) {
+  result.linear().noalias() = a.linear() * b.linear();
+  result.translation().noalias() = a.linear() * b.translation();
+  result.translation() += a.translation();
+  result.makeAffine();
+}
+
 /// The axis-aligned box holding a shape of the given half extents at `pose`.
 Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& half_extent) {
   const Eigen::Vector3d extent = pose.linear().cwiseAbs() * half_extent;
@@ -284,12 +292,15 @@ struct CollisionModel::Impl {
     Eigen::Isometry3d local;
     Geometry geometry;
     Eigen::Vector3d half_extent;  // of the shape's own bounding box
+    bool is_box;                  // a box, so half_extent is the shape itself
+    bool local_rotated;           // whether `local` turns the shape in its link's frame at all
   };
   struct Obstacle {
     Geometry geometry;
     fcl::Transform3d pose;
     Eigen::AlignedBox3d box;
     Eigen::Vector3d half_extent;  // of the shape's own bounding box
+    bool is_box;                  // a box, so half_extent is the shape itself
   };
   std::vector<RobotPrimitive> primitives;
   std::vector<Obstacle> obstacles;
@@ -305,14 +316,57 @@ struct CollisionModel::Impl {
 
   Placed place(const std::vector<Eigen::Isometry3d>& poses) const {
     Placed placed;
+    place(poses, placed);
+    return placed;
+  }
+  /// place into `placed`, reusing its storage.
+  void place(const std::vector<Eigen::Isometry3d>& poses, Placed& placed) const {
     placed.poses.resize(primitives.size());
     placed.boxes.resize(primitives.size());
     for (std::size_t i = 0; i < primitives.size(); ++i) {
-      const Eigen::Isometry3d pose = poses[primitives[i].link] * primitives[i].local;
-      placed.poses[i] = toFcl(pose);
+      const Eigen::Isometry3d& link = poses[primitives[i].link];
+      Eigen::Isometry3d& pose = placed.poses[i];
+      if (primitives[i].local_rotated) {
+        compose(link, primitives[i].local, pose);
+      } else {
+        pose.linear() = link.linear();
+        pose.translation().noalias() = link.linear() * primitives[i].local.translation();
+        pose.translation() += link.translation();
+        pose.makeAffine();
+      }
       placed.boxes[i] = boundingBox(pose, primitives[i].half_extent);
     }
-    return placed;
+  }
+
+  /// inCollision's storage, one per thread, so that a check allocates nothing.
+  struct Scratch {
+    std::vector<Eigen::Isometry3d> poses;
+    Placed placed;
+  };
+  /// inCollision. Not inlined there, where the compiler would fetch the thread-local storage's
+  /// address again at each use (a call to __tls_get_addr each, in a shared library).
+  [[gnu::noinline]] bool collides(const RobotModel& robot, const Eigen::VectorXd& q, Scratch& scratch) const {
+    linkPoses(robot, q, scratch.poses);
+    place(scratch.poses, scratch.placed);
+    const Placed& placed = scratch.placed;
+    // Past the broad phase, two boxes overlap: its separating-axis test is exact for them.
+    for (std::size_t i = 0; i < primitives.size(); ++i) {
+      for (const auto& obstacle : obstacles) {
+        if (apart(placed, i, obstacle, 0.0)) continue;
+        if ((primitives[i].is_box && obstacle.is_box) ||
+            collide(*primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) {
+          return true;
+        }
+      }
+    }
+    for (const auto& [a, b] : self_pairs) {
+      if (apart(placed, a, b, 0.0)) continue;
+      if ((primitives[a].is_box && primitives[b].is_box) ||
+          collide(*primitives[a].geometry, placed.poses[a], *primitives[b].geometry, placed.poses[b])) {
+        return true;
+      }
+    }
+    return false;
   }
 
   /// Whether the broad phase proves primitive i more than `cutoff` from the obstacle: the gap of
@@ -343,14 +397,17 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
     object.shape.validate("CollisionModel", field);
     validatePose(object.pose, "CollisionModel", field + " pose");
     impl_->obstacles.push_back({makeGeometry(object.shape), toFcl(object.pose),
-                                boundingBox(object.pose, halfExtent(object.shape)), halfExtent(object.shape)});
+                                boundingBox(object.pose, halfExtent(object.shape)), halfExtent(object.shape),
+                                object.shape.type == ShapeType::Box});
   }
   const auto& links = robot_->links();
   for (std::size_t link = 0; link < links.size(); ++link) {
     for (std::size_t k = 0; k < links[link].collision.size(); ++k) {
       const Primitive& primitive = links[link].collision[k];
       impl_->primitives.push_back({static_cast<int>(link), static_cast<int>(k), primitive.pose,
-                                   makeGeometry(primitive.shape), halfExtent(primitive.shape)});
+                                   makeGeometry(primitive.shape), halfExtent(primitive.shape),
+                                   primitive.shape.type == ShapeType::Box,
+                                   primitive.pose.linear() != Eigen::Matrix3d::Identity()});
     }
   }
   computeReach();
@@ -414,20 +471,8 @@ int CollisionModel::objectIndex(const std::string& id) const {
 }
 
 bool CollisionModel::inCollision(const Eigen::VectorXd& q) const {
-  const auto placed = impl_->place(linkPoses(*robot_, q));
-  for (std::size_t i = 0; i < impl_->primitives.size(); ++i) {
-    for (const auto& obstacle : impl_->obstacles) {
-      if (impl_->apart(placed, i, obstacle, 0.0)) continue;
-      if (collide(*impl_->primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) return true;
-    }
-  }
-  for (const auto& [a, b] : impl_->self_pairs) {
-    if (impl_->apart(placed, a, b, 0.0)) continue;
-    if (collide(*impl_->primitives[a].geometry, placed.poses[a], *impl_->primitives[b].geometry, placed.poses[b])) {
-      return true;
-    }
-  }
-  return false;
+  thread_local Impl::Scratch scratch;
+  return impl_->collides(*robot_, q, scratch);
 }
 
 std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorXd& q, double cutoff,
@@ -502,7 +547,9 @@ std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, cons
   }
   const auto poses = linkPoses(*robot_, q);
   auto placedPose = [&](int primitive) {
-    return toFcl(poses[impl_->primitives[primitive].link] * impl_->primitives[primitive].local);
+    fcl::Transform3d pose;
+    compose(poses[impl_->primitives[primitive].link], impl_->primitives[primitive].local, pose);
+    return pose;
   };
   const int objects = static_cast<int>(impl_->obstacles.size());
   const int first_self_pair = static_cast<int>(impl_->primitives.size()) * objects;

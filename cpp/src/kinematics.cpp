@@ -1,37 +1,49 @@
 #include "vgc/kinematics.hpp"
 
+#include <cmath>
+
 #include "vgc/errors.hpp"
 
 namespace vgc {
 
-std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q) {
+void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses) {
   robot.checkConfiguration(q);
   const auto& links = robot.links();
-  std::vector<Eigen::Isometry3d> poses(links.size());
-  // Each link's pose in its parent's frame: its origin, turned about (or slid along) the joint axis,
-  // which passes through the origin. Not KDL::Segment::pose: KDL::Joint caches its last rotation in
-  // mutable members, a data race when threads share a robot (seen: wrong poses under two threads).
+  poses.resize(links.size());
+  static const Eigen::Isometry3d kBase = Eigen::Isometry3d::Identity();
+  // Each link's frame: its parent's, moved to the link's origin, turned about (or slid along) the
+  // joint axis, which passes through the origin and is given in the parent's frame. Not
+  // KDL::Segment::pose: KDL::Joint caches its last rotation in mutable members, a data race when
+  // threads share a robot (seen: wrong poses under two threads).
   for (std::size_t i = 0; i < links.size(); ++i) {
     const Link& link = links[i];
-    Eigen::Matrix3d rotation = link.origin_pose.linear();
-    Eigen::Vector3d translation = link.origin_pose.translation();
-    if (link.joint >= 0 && link.prismatic) {
-      translation += q[link.joint] * link.axis;
-    } else if (link.joint >= 0) {
-      rotation = Eigen::AngleAxisd(q[link.joint], link.axis).toRotationMatrix() * rotation;
-    }
+    const Eigen::Isometry3d& parent = link.parent >= 0 ? poses[link.parent] : kBase;
     Eigen::Isometry3d& pose = poses[i];
-    if (link.parent >= 0) {
-      const Eigen::Isometry3d& parent = poses[link.parent];
-      pose.linear().noalias() = parent.linear() * rotation;
-      pose.translation().noalias() = parent.linear() * translation;
-      pose.translation() += parent.translation();
+    Eigen::Vector3d translation = link.origin_pose.translation();
+    const bool turns = link.joint >= 0 && !link.prismatic;
+    if (link.joint >= 0 && link.prismatic) translation += q[link.joint] * link.axis;
+    pose.translation().noalias() = parent.linear() * translation;
+    pose.translation() += parent.translation();
+    if (turns && link.axis_index >= 0) {
+      // About a coordinate axis only two of the parent's axes mix.
+      const int k1 = (link.axis_index + 1) % 3, k2 = (link.axis_index + 2) % 3;
+      const double c = std::cos(q[link.joint]), s = std::sin(q[link.joint]);
+      pose.linear().col(link.axis_index) = parent.linear().col(link.axis_index);
+      pose.linear().col(k1) = c * parent.linear().col(k1) + s * parent.linear().col(k2);
+      pose.linear().col(k2) = c * parent.linear().col(k2) - s * parent.linear().col(k1);
+    } else if (turns) {
+      pose.linear().noalias() = parent.linear() * Eigen::AngleAxisd(q[link.joint], link.axis).toRotationMatrix();
     } else {
-      pose.linear() = rotation;
-      pose.translation() = translation;
+      pose.linear() = parent.linear();
     }
+    if (link.origin_rotated) pose.linear() = pose.linear() * link.origin_pose.linear();
     pose.makeAffine();
   }
+}
+
+std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q) {
+  std::vector<Eigen::Isometry3d> poses;
+  linkPoses(robot, q, poses);
   return poses;
 }
 

@@ -295,10 +295,14 @@ class RobotModelReader {
       for (int c = 0; c < 3; ++c) entry.origin_pose.linear()(r, c) = origin.M(r, c);
       entry.origin_pose.translation()[r] = origin.p[r];
     }
+    entry.origin_rotated = entry.origin_pose.linear() != Eigen::Matrix3d::Identity();
     if (entry.joint >= 0) {
       const KDL::Vector axis = kdl_joint.JointAxis();  // KDL's unit axis, so both models agree
       entry.axis = Eigen::Vector3d(axis.x(), axis.y(), axis.z());
       entry.prismatic = kdl_joint.getType() == KDL::Joint::TransAxis;
+      for (int k = 0; k < 3 && !entry.prismatic; ++k) {
+        if (entry.axis == Eigen::Vector3d::Unit(k)) entry.axis_index = k;
+      }
     }
     if (parent >= 0) model.tree_.addSegment(entry.segment, model.links_[parent].name);
     for (std::size_t i = 0; i < link.collision_array.size(); ++i) {

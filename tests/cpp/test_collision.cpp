@@ -260,6 +260,52 @@ TEST(CollisionModel, BatchEqualsSingleQueries) {
   }
 }
 
+TEST(CollisionModel, CollidesExactlyWhereASignedDistanceIsNegative) {
+  // inCollision decides two overlapping boxes by its separating-axis test alone, and every other
+  // pair by FCL; the signed distances measure each pair another way (exact box distances, FCL's
+  // penetration depth). Tilted obstacles of every shape around the arm's reach.
+  const auto robot = test::fetch();
+  std::vector<WorldObject> objects;
+  auto tilted = [&](const std::string& id, const Shape& shape, const Eigen::Vector3d& at, double roll, double yaw) {
+    WorldObject object{id, shape, Eigen::Isometry3d::Identity()};
+    object.pose.linear() =
+        (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    object.pose.translation() = at;
+    objects.push_back(object);
+  };
+  tilted("board", Shape::box(0.5, 0.9, 0.03), Eigen::Vector3d(0.7, 0.0, 0.9), 0.3, 0.4);
+  tilted("post", Shape::box(0.06, 0.06, 0.8), Eigen::Vector3d(0.5, -0.4, 1.0), 0.5, -0.3);
+  tilted("crate", Shape::box(0.25, 0.2, 0.15), Eigen::Vector3d(0.4, 0.45, 1.2), 1.1, 0.8);
+  tilted("can", Shape::cylinder(0.05, 0.2), Eigen::Vector3d(0.6, 0.2, 0.75), 0.7, 0.0);
+  tilted("ball", Shape::sphere(0.08), Eigen::Vector3d(0.3, -0.2, 1.4), 0.0, 0.0);
+  const CollisionModel model(robot, objects);
+  auto isBox = [&](int link, int primitive) {
+    return robot->links()[link].collision[primitive].shape.type == ShapeType::Box;
+  };
+  std::mt19937_64 generator(8);
+  int free = 0, boxes_only = 0, others = 0;
+  for (int trial = 0; trial < 1500; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    bool penetrating = false, grazing = false, all_boxes = true;
+    for (const auto& entry : model.signedDistances(q, 0.0, false)) {
+      grazing |= std::abs(entry.distance) < 1e-9;
+      if (entry.distance >= 0.0) continue;
+      penetrating = true;
+      const bool other_box = entry.object >= 0 ? objects[entry.object].shape.type == ShapeType::Box
+                                               : isBox(entry.other_link, entry.other_primitive);
+      all_boxes &= isBox(entry.link, entry.primitive) && other_box;
+    }
+    if (grazing) continue;
+    EXPECT_EQ(model.inCollision(q), penetrating) << "trial " << trial;
+    (penetrating ? (all_boxes ? boxes_only : others) : free) += 1;
+  }
+  // Both verdicts, and collisions that only box pairs decide, are common enough to be tested.
+  EXPECT_GE(free, 100);
+  EXPECT_GE(boxes_only, 100);
+  EXPECT_GE(others, 20);
+}
+
 TEST(CollisionModel, PairDistancesAreThoseOfSignedDistances) {
   const auto robot = test::fetch();
   WorldObject shelf{"shelf", Shape::box(0.4, 1.0, 0.02), Eigen::Isometry3d::Identity()};

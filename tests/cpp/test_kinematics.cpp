@@ -25,29 +25,60 @@ TEST(Kinematics, ZeroConfigurationMatchesTheSummedOffsets) {
   EXPECT_TRUE(gripper.linear().isIdentity(1e-9));
 }
 
-TEST(Kinematics, MatchesKdlTreeSolver) {
-  const auto robot = test::fetch();
-  KDL::TreeFkSolverPos_recursive solver(robot->tree());
-  std::mt19937_64 generator(1);
+namespace {
+
+/// linkPoses against KDL's own tree solver at random configurations.
+void expectKdlPoses(const RobotModel& robot, std::uint64_t seed) {
+  KDL::TreeFkSolverPos_recursive solver(robot.tree());
+  std::mt19937_64 generator(seed);
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
-    const auto poses = linkPoses(*robot, q);
+    const Eigen::VectorXd q = test::randomConfiguration(robot, generator);
+    const auto poses = linkPoses(robot, q);
     // KDL orders tree joints by its own traversal: map them by the segment's joint name.
-    KDL::JntArray kdl_q(robot->tree().getNrOfJoints());
-    for (const auto& [name, element] : robot->tree().getSegments()) {
+    KDL::JntArray kdl_q(robot.tree().getNrOfJoints());
+    for (const auto& [name, element] : robot.tree().getSegments()) {
       const auto& segment = element.segment;
       if (segment.getJoint().getType() == KDL::Joint::None) continue;
-      kdl_q(element.q_nr) = q[robot->jointIndex(segment.getJoint().getName())];
+      kdl_q(element.q_nr) = q[robot.jointIndex(segment.getJoint().getName())];
     }
-    for (std::size_t i = 1; i < robot->links().size(); ++i) {
+    for (std::size_t i = 1; i < robot.links().size(); ++i) {
       KDL::Frame frame;
-      ASSERT_GE(solver.JntToCart(kdl_q, frame, robot->links()[i].name), 0);
+      ASSERT_GE(solver.JntToCart(kdl_q, frame, robot.links()[i].name), 0);
       for (int r = 0; r < 3; ++r) {
-        EXPECT_NEAR(poses[i].translation()[r], frame.p[r], 1e-12);
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(poses[i].linear()(r, c), frame.M(r, c), 1e-12);
+        EXPECT_NEAR(poses[i].translation()[r], frame.p[r], 1e-12) << robot.links()[i].name;
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(poses[i].linear()(r, c), frame.M(r, c), 1e-12) << robot.links()[i].name;
       }
     }
   }
+}
+
+}  // namespace
+
+TEST(Kinematics, MatchesKdlTreeSolver) { expectKdlPoses(*test::fetch(), 1); }
+
+TEST(Kinematics, TiltedAxesAndTurnedOriginsMatchKdlTreeSolver) {
+  // Fetch turns about +x, +y and +z from unrotated origins; this chain has every other case:
+  // tilted and negative axes, turned origins, a tilted slide and a turned fixed joint.
+  const auto robot = RobotModel::fromUrdf(R"(
+    <robot name="tilted"><link name="base"/><link name="a"/><link name="b"/><link name="c"/><link name="d"/>
+      <link name="e"/><link name="f"/>
+      <joint name="tilted" type="revolute"><parent link="base"/><child link="a"/>
+        <origin xyz="0.1 0.2 0.3" rpy="0.3 -0.2 0.5"/><axis xyz="0.6 0 0.8"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="negative" type="revolute"><parent link="a"/><child link="b"/>
+        <origin xyz="0.4 0 0" rpy="0 0 0"/><axis xyz="0 -1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="slide" type="prismatic"><parent link="b"/><child link="c"/>
+        <origin xyz="0 0.1 0" rpy="-0.4 0.1 0.2"/><axis xyz="0 0.6 0.8"/>
+        <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+      <joint name="turned" type="fixed"><parent link="c"/><child link="d"/>
+        <origin xyz="0.2 0 0.1" rpy="1.0 0.5 -0.7"/></joint>
+      <joint name="about_z" type="continuous"><parent link="d"/><child link="e"/>
+        <origin xyz="0 0 0.3" rpy="0.2 0.3 0.4"/><axis xyz="0 0 1"/></joint>
+      <joint name="about_x" type="revolute"><parent link="e"/><child link="f"/>
+        <origin xyz="0.1 0 0"/><axis xyz="1 0 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>)");
+  expectKdlPoses(robot, 2);
 }
 
 TEST(Kinematics, ThreadsSharingARobotGetTheSerialPoses) {

@@ -15,6 +15,9 @@ using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 /// @brief Poses of every link in the robot base frame, in `links()` order.
 std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q);
 
+/// @brief linkPoses into `poses`, reusing its storage (no allocation once it holds every link).
+void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses);
+
 /// @brief Pose of one link in the robot base frame.
 Eigen::Isometry3d linkPose(const RobotModel& robot, const Eigen::VectorXd& q, int link);
 

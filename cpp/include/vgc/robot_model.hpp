@@ -38,7 +38,9 @@ struct Link {
   Eigen::Isometry3d origin_pose = Eigen::Isometry3d::Identity();  ///< `origin` as Eigen (forward kinematics).
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();  ///< Movable joint: unit axis, parent frame, through the origin.
   bool prismatic = false;                          ///< Movable joint: slides along `axis` (else turns about it).
-  std::vector<Primitive> collision;                ///< Collision primitives in the link frame.
+  int axis_index = -1;          ///< Turning joint about exactly +x, +y or +z (0-2; -1 otherwise): a cheaper rotation.
+  bool origin_rotated = false;  ///< Whether `origin_pose`'s rotation differs from the identity at all.
+  std::vector<Primitive> collision;  ///< Collision primitives in the link frame.
 };
 
 /// @brief A robot: kinematic tree (KDL, built from urdfdom), joints, planning groups, collision data.
