@@ -58,8 +58,6 @@ class CertifiedMotionValidator : public ob::DiscreteMotionValidator {
                            std::function<bool(const ob::State*, const ob::State*)> certify)
       : ob::DiscreteMotionValidator(si), certify_(std::move(certify)) {}
   void certifyAll(bool certify_all) { certify_all_ = certify_all; }
-  /// The certified check alone.
-  bool certified(const ob::State* s1, const ob::State* s2) const { return certify_(s1, s2); }
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     return ob::DiscreteMotionValidator::checkMotion(s1, s2) && (!certify_all_ || certify_(s1, s2));
   }
@@ -196,41 +194,6 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   auto checkedSamples = [&] { return *samples - (dynamic_domain ? dynamic_domain->droppedSamples() : 0); };
   const ob::PlannerTerminationCondition out_of_samples(
       [&] { return options.max_samples > 0 && checkedSamples() >= options.max_samples; });
-  auto certifiedPath = [&] {
-    const og::PathGeometric& found = setup.getSolutionPath();
-    for (std::size_t i = 0; i + 1 < found.getStateCount(); ++i) {
-      if (!validator->certified(found.getState(i), found.getState(i + 1))) return false;
-    }
-    return true;
-  };
-  // Tree edges pass the discrete check only, and the path found is certified edge by edge:
-  // certifying every tree edge took three quarters of the search time on MotionBenchMaker's
-  // bookshelf problems, and rejected no edge there. Should a path edge fail, the search reruns
-  // within the budget left with every edge certified, so no returned edge is a near miss.
-  ob::PlannerStatus status = ob::PlannerStatus::UNKNOWN;
-  for (const bool certify_all : {false, true}) {
-    validator->certifyAll(certify_all);
-    setup.clear();  // the planner's trees and the paths found
-    status = setup.solve(ob::plannerOrTerminationCondition(
-        ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples));
-    if (status != ob::PlannerStatus::EXACT_SOLUTION || certify_all || certifiedPath()) break;
-    status = ob::PlannerStatus::UNKNOWN;
-  }
-  validator->certifyAll(true);  // the simplifier's shortcuts are certified
-  result.samples = checkedSamples();
-  // OMPL reports any early stop as a timeout (or an approximate solution): a spent budget is told apart.
-  result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();
-  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
-    result.planning_time = elapsed();
-    return result;
-  }
-  og::PathGeometric path = setup.getSolutionPath();
-  if (options.simplify) {
-    // One bounded pass (not simplifyMax, whose repeated passes cost more than the planning).
-    SeededSimplifier simplifier(si, options.seed);
-    simplifier.reduceVertices(path);
-    simplifier.shortcutPath(path);
-  }
   auto toMatrix = [&](const og::PathGeometric& p) {
     Eigen::MatrixXd out(p.getStateCount(), m);
     for (std::size_t i = 0; i < p.getStateCount(); ++i) {
@@ -239,19 +202,52 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     }
     return out;
   };
-  result.path = toMatrix(path);
+  // Tree edges pass the discrete checks only: certifying every tree edge took three quarters of
+  // the search time on MotionBenchMaker's bookshelf problems, and rejected no edge there. The
+  // answer is certified once, by the dense check of the resampled path; the simplifier's shortcuts
+  // are certified as it makes them. Should the answer fail, the search reruns within the budget
+  // left with every edge certified, so no returned edge is a near miss.
+  ob::PlannerStatus status = ob::PlannerStatus::UNKNOWN;
+  for (const bool certify_all : {false, true}) {
+    validator->certifyAll(certify_all);
+    setup.clear();  // the planner's trees and the paths found
+    status = setup.solve(ob::plannerOrTerminationCondition(
+        ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples));
+    if (status != ob::PlannerStatus::EXACT_SOLUTION) break;
+    validator->certifyAll(true);
+    og::PathGeometric path = setup.getSolutionPath();
+    if (options.simplify) {
+      // One bounded pass (not simplifyMax, whose repeated passes cost more than the planning).
+      SeededSimplifier simplifier(si, options.seed);
+      simplifier.reduceVertices(path);
+      simplifier.shortcutPath(path);
+    }
+    result.path = toMatrix(path);
+    path.interpolate(static_cast<unsigned int>(options.waypoints));  // keeps every vertex
+    result.trajectory = toMatrix(path);
+    Eigen::MatrixXd full = start.transpose().replicate(result.trajectory.rows(), 1);
+    for (int j = 0; j < m; ++j) full.col(joints[j]) = result.trajectory.col(j);
+    result.success = checkTrajectory(model, full).valid;
+    if (result.success || certify_all) break;
+    status = ob::PlannerStatus::UNKNOWN;
+  }
+  result.samples = checkedSamples();
+  // OMPL reports any early stop as a timeout (or an approximate solution): a spent budget is told apart.
+  result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();
+  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+    result.success = false;
+    result.path.resize(0, 0);
+    result.trajectory.resize(0, 0);
+    result.planning_time = elapsed();
+    return result;
+  }
   // Which goal: the nearest to the path's end.
   double nearest = INFINITY;
   for (int g : goal_indices) {
     const double d = (goals[g] - result.path.bottomRows(1).transpose()).norm();
     if (d < nearest) nearest = d, result.goal_index = g;
   }
-  path.interpolate(static_cast<unsigned int>(options.waypoints));  // keeps every vertex
-  result.trajectory = toMatrix(path);
   result.cost = trajectoryCost(result.trajectory);
-  Eigen::MatrixXd full = start.transpose().replicate(result.trajectory.rows(), 1);
-  for (int j = 0; j < m; ++j) full.col(joints[j]) = result.trajectory.col(j);
-  result.success = checkTrajectory(model, full).valid;
   if (!result.success) result.status = "dense_check_failed";
   result.planning_time = elapsed();
   return result;
