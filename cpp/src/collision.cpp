@@ -247,14 +247,6 @@ Eigen::Vector3d halfExtent(const Shape& shape) {
   return half;
 }
 
-/// `result` = `a` * `b`, by parts: Eigen multiplies two isometries as 4 x 4 matrices.
-void compose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, Eigen::Isometry3d& result) {
-  result.linear().noalias() = a.linear() * b.linear();
-  result.translation().noalias() = a.linear() * b.translation();
-  result.translation() += a.translation();
-  result.makeAffine();
-}
-
 /// The axis-aligned box holding a shape of the given half extents at `pose`.
 Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vector3d& half_extent) {
   const Eigen::Vector3d extent = pose.linear().cwiseAbs() * half_extent;
@@ -324,18 +316,23 @@ struct CollisionModel::Impl {
     placed.poses.resize(primitives.size());
     placed.boxes.resize(primitives.size());
     for (std::size_t i = 0; i < primitives.size(); ++i) {
-      const Eigen::Isometry3d& link = poses[primitives[i].link];
-      Eigen::Isometry3d& pose = placed.poses[i];
-      if (primitives[i].local_rotated) {
-        compose(link, primitives[i].local, pose);
-      } else {
-        pose.linear() = link.linear();
-        pose.translation().noalias() = link.linear() * primitives[i].local.translation();
-        pose.translation() += link.translation();
-        pose.makeAffine();
-      }
-      placed.boxes[i] = boundingBox(pose, primitives[i].half_extent);
+      placePrimitive(poses, i, placed.poses[i]);
+      placed.boxes[i] = boundingBox(placed.poses[i], primitives[i].half_extent);
     }
+  }
+  /// Primitive i's pose, given the link poses. Composed by parts: Eigen multiplies two isometries
+  /// as 4 x 4 matrices.
+  void placePrimitive(const std::vector<Eigen::Isometry3d>& poses, std::size_t i, Eigen::Isometry3d& pose) const {
+    const Eigen::Isometry3d& link = poses[primitives[i].link];
+    const Eigen::Isometry3d& local = primitives[i].local;
+    if (primitives[i].local_rotated) {
+      pose.linear().noalias() = link.linear() * local.linear();
+    } else {
+      pose.linear() = link.linear();
+    }
+    pose.translation().noalias() = link.linear() * local.translation();
+    pose.translation() += link.translation();
+    pose.makeAffine();
   }
 
   /// inCollision's storage, one per thread, so that a check allocates nothing.
@@ -548,7 +545,7 @@ std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, cons
   const auto poses = linkPoses(*robot_, q);
   auto placedPose = [&](int primitive) {
     fcl::Transform3d pose;
-    compose(poses[impl_->primitives[primitive].link], impl_->primitives[primitive].local, pose);
+    impl_->placePrimitive(poses, primitive, pose);
     return pose;
   };
   const int objects = static_cast<int>(impl_->obstacles.size());
