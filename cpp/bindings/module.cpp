@@ -3,6 +3,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <limits>
+
 #include "checked.hpp"
 #include "vgc/collision.hpp"
 #include "vgc/errors.hpp"
@@ -198,7 +200,7 @@ PYBIND11_MODULE(_core, core) {
       .def("signedDistances", &CollisionModel::signedDistances, py::arg("q"), py::arg("cutoff"),
            py::arg("with_gradients") = true, py::call_guard<py::gil_scoped_release>())
       .def("pairDistances", &CollisionModel::pairDistances, py::arg("q"), py::arg("pairs"),
-           py::call_guard<py::gil_scoped_release>())
+           py::arg("cutoff") = std::numeric_limits<double>::infinity(), py::call_guard<py::gil_scoped_release>())
       .def("minimumDistance", &CollisionModel::minimumDistance, py::arg("q"), py::arg("cutoff") = 1.0,
            py::call_guard<py::gil_scoped_release>())
       .def("inCollisionBatch", &CollisionModel::inCollisionBatch, py::arg("trajectory"),

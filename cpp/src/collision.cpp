@@ -48,8 +48,19 @@ bool collide(const fcl::CollisionGeometryd& a, const fcl::Transform3d& ta, const
   return result.isCollision();
 }
 
-/// Whether the gap between two axis-aligned boxes, a lower bound on the distance between what
-/// they hold, exceeds `cutoff` (not negative).
+/// The squared gap between two axis-aligned boxes, whose root is a lower bound on the distance
+/// between what they hold.
+double squaredBoxGap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  double squared = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double gap = std::max(a.min()[k] - b.max()[k], b.min()[k] - a.max()[k]);
+    if (gap > 0.0) squared += gap * gap;
+  }
+  return squared;
+}
+
+/// Whether that gap exceeds `cutoff` (not negative). The inner loop of the boolean check, so it
+/// stops at the first axis beyond the cutoff (squaredBoxGap in its place cost it 29% more).
 bool boxesApart(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double cutoff) {
   double squared = 0.0;
   for (int k = 0; k < 3; ++k) {
@@ -379,6 +390,32 @@ struct CollisionModel::Impl {
            orientedBoxGap(placed.poses[a], primitives[a].half_extent, placed.poses[b], primitives[b].half_extent,
                           cutoff) > cutoff;
   }
+
+  /// A lower bound (m) on the distance between two placed shapes (poses, half extents of their own
+  /// boxes, axis-aligned boxes): their signed distance, unless the broad phase proves them more than
+  /// `cutoff` apart: then the axis-aligned boxes' gap, or where that falls short of the cutoff, the
+  /// oriented boxes' wider one.
+  static double separation(const fcl::CollisionGeometryd& a, const Eigen::Isometry3d& pose_a,
+                           const Eigen::Vector3d& half_a, const Eigen::AlignedBox3d& box_a,
+                           const fcl::CollisionGeometryd& b, const Eigen::Isometry3d& pose_b,
+                           const Eigen::Vector3d& half_b, const Eigen::AlignedBox3d& box_b, double cutoff) {
+    if (cutoff < INFINITY) {
+      const double box_gap = std::sqrt(squaredBoxGap(box_a, box_b));
+      const double gap = box_gap > cutoff ? box_gap : std::max(box_gap, orientedBoxGap(pose_a, half_a, pose_b, half_b));
+      if (gap > cutoff) return gap;
+    }
+    Eigen::Vector3d point_a, point_b;
+    return signedDistance(a, pose_a, b, pose_b, point_a, point_b);
+  }
+
+  /// How far (m) each primitive can move along a straight joint-space motion of |dq| = `joint_motion`.
+  Eigen::RowVectorXd primitiveMotionBounds(const RobotModel& robot, const Eigen::VectorXd& joint_motion,
+                                           const char* caller) const {
+    if (joint_motion.size() != robot.dof() || !joint_motion.allFinite()) {
+      throw InvalidInput(caller, "joint_motion", "expected " + std::to_string(robot.dof()) + " finite values");
+    }
+    return joint_motion.cwiseAbs().transpose() * reach;
+  }
 };
 
 CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vector<WorldObject> objects)
@@ -421,8 +458,9 @@ CollisionModel::~CollisionModel() = default;
 
 void CollisionModel::computeReach() {
   // A point of primitive p lies at most (sum of the segment offsets from joint j's link down to
-  // p's link) + (p's offset in its link) + (p's bounding radius) from joint j's origin, in any
-  // configuration; a revolute joint moves it by at most that per radian, a prismatic by 1 per metre.
+  // p's link, a slide's furthest travel included) + (p's offset in its link) + (p's bounding radius)
+  // from joint j's origin, within the limits; a revolute joint moves it by at most that per radian,
+  // a prismatic by 1 per metre.
   const auto& links = robot_->links();
   impl_->reach = Eigen::MatrixXd::Zero(robot_->dof(), static_cast<Eigen::Index>(impl_->primitives.size()));
   for (std::size_t p = 0; p < impl_->primitives.size(); ++p) {
@@ -431,10 +469,10 @@ void CollisionModel::computeReach() {
     double lever = primitive.local.translation().norm() + shape.boundingRadius();
     for (int link = primitive.link; link >= 0; link = links[link].parent) {
       const int joint = links[link].joint;
-      if (joint >= 0) {
-        impl_->reach(joint, p) = robot_->joints()[joint].type == JointType::Prismatic ? 1.0 : lever;
-      }
+      const bool slide = joint >= 0 && robot_->joints()[joint].type == JointType::Prismatic;
+      if (joint >= 0) impl_->reach(joint, p) = slide ? 1.0 : lever;
       lever += links[link].origin.p.Norm();
+      if (slide) lever += std::max(std::abs(robot_->joints()[joint].lower), std::abs(robot_->joints()[joint].upper));
     }
   }
 }
@@ -444,20 +482,21 @@ int CollisionModel::pairCount() const {
 }
 
 double CollisionModel::motionBound(const Eigen::VectorXd& joint_motion) const {
-  return linkMotionBounds(joint_motion).maxCoeff();
+  const Eigen::RowVectorXd bounds = impl_->primitiveMotionBounds(*robot_, joint_motion, "motionBound");
+  return bounds.size() > 0 ? bounds.maxCoeff() : 0.0;
 }
 
-Eigen::VectorXd CollisionModel::linkMotionBounds(const Eigen::VectorXd& joint_motion) const {
-  if (joint_motion.size() != robot_->dof() || !joint_motion.allFinite()) {
-    throw InvalidInput("motionBound", "joint_motion", "expected " + std::to_string(robot_->dof()) + " finite values");
+Eigen::VectorXd CollisionModel::pairMotionBounds(const Eigen::VectorXd& joint_motion) const {
+  const Eigen::RowVectorXd bounds = impl_->primitiveMotionBounds(*robot_, joint_motion, "pairMotionBounds");
+  const Eigen::Index objects = static_cast<Eigen::Index>(impl_->obstacles.size());
+  Eigen::VectorXd pairs(pairCount());
+  for (Eigen::Index p = 0; p < bounds.size(); ++p) pairs.segment(p * objects, objects).setConstant(bounds[p]);
+  const Eigen::Index first_self_pair = bounds.size() * objects;
+  for (std::size_t s = 0; s < impl_->self_pairs.size(); ++s) {
+    const auto [a, b] = impl_->self_pairs[s];
+    pairs[first_self_pair + static_cast<Eigen::Index>(s)] = bounds[a] + bounds[b];
   }
-  const Eigen::RowVectorXd per_primitive = joint_motion.cwiseAbs().transpose() * impl_->reach;
-  Eigen::VectorXd bounds = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(robot_->links().size()));
-  for (std::size_t p = 0; p < impl_->primitives.size(); ++p) {
-    double& bound = bounds[impl_->primitives[p].link];
-    bound = std::max(bound, per_primitive[static_cast<Eigen::Index>(p)]);
-  }
-  return bounds;
+  return pairs;
 }
 
 int CollisionModel::objectIndex(const std::string& id) const {
@@ -534,7 +573,8 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
   return distances;
 }
 
-std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, const std::vector<int>& pairs) const {
+std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, const std::vector<int>& pairs,
+                                                  double cutoff) const {
   const int count = pairCount();
   for (int pair : pairs) {
     if (pair < 0 || pair >= count) {
@@ -542,26 +582,35 @@ std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, cons
                          "index " + std::to_string(pair) + " is not in [0, " + std::to_string(count) + ")");
     }
   }
-  const auto poses = linkPoses(*robot_, q);
-  auto placedPose = [&](int primitive) {
-    fcl::Transform3d pose;
-    impl_->placePrimitive(poses, primitive, pose);
-    return pose;
+  if (!(cutoff >= 0.0)) throw InvalidInput("pairDistances", "cutoff", "must not be negative or NaN");
+  thread_local std::vector<Eigen::Isometry3d> storage;  // the dense check's inner loop: no allocation
+  std::vector<Eigen::Isometry3d>& poses = storage;
+  linkPoses(*robot_, q, poses);
+  const auto& primitives = impl_->primitives;
+  // Primitive i's pose and axis-aligned box.
+  auto placed = [&](int i) {
+    std::pair<Eigen::Isometry3d, Eigen::AlignedBox3d> pose_and_box;
+    impl_->placePrimitive(poses, i, pose_and_box.first);
+    pose_and_box.second = boundingBox(pose_and_box.first, primitives[i].half_extent);
+    return pose_and_box;
   };
   const int objects = static_cast<int>(impl_->obstacles.size());
-  const int first_self_pair = static_cast<int>(impl_->primitives.size()) * objects;
+  const int first_self_pair = static_cast<int>(primitives.size()) * objects;
   std::vector<double> distances;
   distances.reserve(pairs.size());
-  Eigen::Vector3d point, other_point;
   for (int pair : pairs) {
     if (pair < first_self_pair) {
+      const auto& primitive = primitives[pair / objects];
       const auto& obstacle = impl_->obstacles[pair % objects];
-      distances.push_back(signedDistance(*impl_->primitives[pair / objects].geometry, placedPose(pair / objects),
-                                         *obstacle.geometry, obstacle.pose, point, other_point));
+      const auto [pose, box] = placed(pair / objects);
+      distances.push_back(Impl::separation(*primitive.geometry, pose, primitive.half_extent, box, *obstacle.geometry,
+                                           obstacle.pose, obstacle.half_extent, obstacle.box, cutoff));
     } else {
       const auto [a, b] = impl_->self_pairs[pair - first_self_pair];
-      distances.push_back(signedDistance(*impl_->primitives[a].geometry, placedPose(a), *impl_->primitives[b].geometry,
-                                         placedPose(b), point, other_point));
+      const auto [pose_a, box_a] = placed(a);
+      const auto [pose_b, box_b] = placed(b);
+      distances.push_back(Impl::separation(*primitives[a].geometry, pose_a, primitives[a].half_extent, box_a,
+                                           *primitives[b].geometry, pose_b, primitives[b].half_extent, box_b, cutoff));
     }
   }
   return distances;

@@ -42,72 +42,76 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
       return fail(static_cast<int>(row), "waypoint " + std::to_string(row) + " is outside the joint limits");
     }
   }
-  for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
-    const Eigen::VectorXd start = trajectory.row(row).transpose();
-    const bool last = row + 1 == trajectory.rows();
-    const Eigen::VectorXd motion =
-        last ? Eigen::VectorXd::Zero(robot.dof()) : Eigen::VectorXd(trajectory.row(row + 1).transpose() - start);
-    // How far each link can move over the whole segment; obstacles stay put, self pairs add up.
-    const Eigen::VectorXd bounds = model.linkMotionBounds(motion);
-    const double largest = bounds.maxCoeff();
-    // Each pair within the cutoff is certified from where it was last measured until it could have
-    // closed its gap (0.999 of the way, for rounding); the other pairs, at least the cutoff apart at
-    // the last full query, until any pair could have closed the cutoff. Only a pair whose
-    // certificate runs out is measured again, and all pairs when theirs does.
-    struct Tracked {
-      int pair;
-      double closing;  // bound on how fast (m per unit of the segment) its gap can close
-      double until;    // certified collision-free up to this fraction of the segment
-    };
-    std::vector<Tracked> tracked;
-    double rest_until = 0.0;
-    auto certify = [&](Tracked& entry, double t, double distance) {
-      result.min_clearance = std::min(result.min_clearance, distance);
-      entry.until = entry.closing > 0.0 ? t + 0.999 * distance / entry.closing : INFINITY;
-      return distance >= options.min_clearance;
-    };
-    auto queryAll = [&](double t) {
-      ++result.queries;
-      tracked.clear();
-      rest_until = largest > 0.0 ? t + 0.999 * options.query_cutoff / (2.0 * largest) : INFINITY;
-      bool clear = true;
-      for (const auto& entry : model.signedDistances(start + t * motion, options.query_cutoff, false)) {
-        const double closing = bounds[entry.link] + (entry.other_link >= 0 ? bounds[entry.other_link] : 0.0);
-        tracked.push_back({entry.pair, closing, 0.0});
-        clear &= certify(tracked.back(), t, entry.distance);
-      }
-      return clear;
-    };
-    if (!queryAll(0.0)) {
-      return fail(static_cast<int>(row), "waypoint " + std::to_string(row) + " is in collision");
+  // Every pair carries a certificate: how far its gap was beyond half of min_clearance where it was
+  // last measured (a lower bound where the broad phase placed it beyond the cutoff), less what the
+  // motion since could have closed of it. A measured gap must reach min_clearance, so a segment that
+  // closes a gap converges on half of it and is rejected within a few queries (the first collision
+  // in time is the one reported, a colliding waypoint included). A pair is measured
+  // again only where its certificate runs out, so a pair that cannot close (a link the trajectory
+  // does not move, against an obstacle) is measured once.
+  const double target = 0.5 * options.min_clearance;
+  struct Certificate {
+    double at = 0.0;     // fraction of the current segment where it was measured (0: carried over)
+    double slack = 0.0;  // 0.999 of the gap's excess over the target then (m), for rounding
+  };
+  std::vector<int> all(model.pairCount());
+  for (int pair = 0; pair < model.pairCount(); ++pair) all[pair] = pair;
+  std::vector<Certificate> certificates(all.size());
+  // Measures `pairs` at q (fraction t of a segment). A pair's distance is needed only where the broad
+  // phase's bound falls short of `needed`, the gap that certifies the segment's rest.
+  auto measure = [&](const Eigen::VectorXd& q, double t, const std::vector<int>& pairs, double needed) {
+    ++result.queries;
+    const std::vector<double> gaps = model.pairDistances(q, pairs, std::min(needed, options.query_cutoff));
+    bool clear = true;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      result.min_clearance = std::min(result.min_clearance, gaps[k]);
+      certificates[pairs[k]] = {t, 0.999 * (gaps[k] - target)};
+      clear &= gaps[k] >= options.min_clearance;
     }
-    if (last) break;
-    std::vector<int> due;  // indices into tracked
-    std::vector<int> due_pairs;
+    return clear;
+  };
+  std::vector<int> due;
+  // A single waypoint is one segment that does not move.
+  const Eigen::Index segments = std::max<Eigen::Index>(trajectory.rows() - 1, 1);
+  for (Eigen::Index row = 0; row < segments; ++row) {
+    const Eigen::VectorXd start = trajectory.row(row).transpose();
+    const Eigen::Index end = std::min(row + 1, trajectory.rows() - 1);
+    const Eigen::VectorXd motion = trajectory.row(end).transpose() - start;
+    // How fast (m per unit of the segment) each pair's gap can close; obstacles stay put.
+    const Eigen::VectorXd closing = model.pairMotionBounds(motion);
+    const double fastest = closing.size() > 0 ? closing.maxCoeff() : 0.0;
+    auto neededFrom = [&](double t) { return options.min_clearance + fastest * (1.0 - t) / 0.998; };
+    if (row == 0 && !measure(start, 0.0, all, neededFrom(0.0))) {
+      return fail(0, "waypoint 0 is in collision");
+    }
+    auto until = [&](int pair) {
+      return closing[pair] > 0.0 ? certificates[pair].at + certificates[pair].slack / closing[pair] : INFINITY;
+    };
     for (int queries = 1;; ++queries) {
-      double t = rest_until;
-      for (const auto& entry : tracked) t = std::min(t, entry.until);
+      double t = INFINITY;
+      for (int pair : all) t = std::min(t, until(pair));
       if (t >= 1.0) break;
       if (queries > options.max_queries_per_segment) {
         return fail(static_cast<int>(row), "clearance too small to certify between waypoints " + std::to_string(row) +
                                                " and " + std::to_string(row + 1));
       }
-      bool clear = true;
-      if (t == rest_until) {
-        clear = queryAll(t);
-      } else {
-        ++result.queries;
-        due.clear(), due_pairs.clear();
-        for (std::size_t k = 0; k < tracked.size(); ++k) {
-          if (tracked[k].until <= t) due.push_back(static_cast<int>(k)), due_pairs.push_back(tracked[k].pair);
-        }
-        const std::vector<double> distances = model.pairDistances(start + t * motion, due_pairs);
-        for (std::size_t k = 0; k < due.size(); ++k) clear &= certify(tracked[due[k]], t, distances[k]);
+      // With the pairs due, those past half their certificate: measured now, they need no query of
+      // their own soon, and a query's forward kinematics is most of its cost.
+      due.clear();
+      for (int pair : all) {
+        const double expires = until(pair);
+        if (expires < INFINITY && expires - t <= 0.5 * (expires - certificates[pair].at)) due.push_back(pair);
       }
-      if (!clear) {
+      if (!measure(start + t * motion, t, due, neededFrom(t))) {
         return fail(static_cast<int>(row),
                     "collision between waypoints " + std::to_string(row) + " and " + std::to_string(row + 1));
       }
+    }
+    // Into the next segment with what is left of each certificate at this one's end.
+    for (int pair : all) {
+      Certificate& certificate = certificates[pair];
+      certificate.slack = std::max(0.0, certificate.slack - closing[pair] * (1.0 - certificate.at));
+      certificate.at = 0.0;
     }
   }
   result.valid = true;

@@ -333,6 +333,77 @@ TEST(CollisionModel, PairDistancesAreThoseOfSignedDistances) {
   EXPECT_THROW(model.pairDistances(tuck, {-1}), InvalidInput);
 }
 
+TEST(CollisionModel, PairDistancesWithACutoffAreExactWithinItAndLowerBoundsBeyond) {
+  const auto robot = test::fetch();
+  WorldObject shelf{"shelf", Shape::box(0.4, 1.0, 0.02), Eigen::Isometry3d::Identity()};
+  shelf.pose.translation() = Eigen::Vector3d(0.8, 0.0, 1.0);
+  shelf.pose.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  WorldObject can{"can", Shape::cylinder(0.04, 0.15), Eigen::Isometry3d::Identity()};
+  can.pose.translation() = Eigen::Vector3d(0.7, 0.2, 0.8);
+  const CollisionModel model(robot, {shelf, can});
+  std::vector<int> all(model.pairCount());
+  for (int pair = 0; pair < model.pairCount(); ++pair) all[pair] = pair;
+  std::mt19937_64 generator(12);
+  const double cutoff = 0.05;
+  int exact = 0, bounded = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    const std::vector<double> distances = model.pairDistances(q, all);
+    const std::vector<double> gaps = model.pairDistances(q, all, cutoff);
+    for (int pair : all) {
+      if (distances[pair] <= cutoff) {
+        EXPECT_EQ(gaps[pair], distances[pair]) << "trial " << trial << ", pair " << pair;
+      } else {
+        EXPECT_GT(gaps[pair], cutoff) << "trial " << trial << ", pair " << pair;
+        EXPECT_LE(gaps[pair], distances[pair] + 1e-12) << "trial " << trial << ", pair " << pair;
+      }
+      (gaps[pair] == distances[pair] ? exact : bounded) += 1;
+    }
+  }
+  EXPECT_GT(exact, 100);
+  EXPECT_GT(bounded, 1000);
+  EXPECT_THROW(model.pairDistances(robot->namedConfiguration("tuck"), all, -0.1), InvalidInput);
+  EXPECT_THROW(model.pairDistances(robot->namedConfiguration("tuck"), all, NAN), InvalidInput);
+}
+
+TEST(CollisionModel, NoPairClosesFasterThanItsMotionBound) {
+  // A pair's gap, measured exactly at both ends of a straight motion of any fraction, changes by at
+  // most that fraction of its bound.
+  const auto robot = test::fetch();
+  WorldObject post{"post", Shape::box(0.05, 0.05, 1.5), Eigen::Isometry3d::Identity()};
+  post.pose.translation() = Eigen::Vector3d(0.6, 0.1, 0.75);
+  WorldObject ball{"ball", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
+  ball.pose.translation() = Eigen::Vector3d(0.5, -0.4, 1.0);
+  const CollisionModel model(robot, {post, ball});
+  std::vector<int> all(model.pairCount());
+  for (int pair = 0; pair < model.pairCount(); ++pair) all[pair] = pair;
+  std::mt19937_64 generator(13);
+  std::normal_distribution<double> step(0.0, 0.3);
+  int compared = 0, static_pairs = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const Eigen::VectorXd a = test::randomConfiguration(*robot, generator);
+    Eigen::VectorXd motion = Eigen::VectorXd::Zero(robot->dof());
+    for (int joint : robot->group("arm_with_torso")) motion[joint] = step(generator);
+    const Eigen::VectorXd bounds = model.pairMotionBounds(motion.cwiseAbs());
+    ASSERT_EQ(bounds.size(), model.pairCount());
+    EXPECT_EQ(model.pairMotionBounds(-motion), bounds);
+    const std::vector<double> before = model.pairDistances(a, all);
+    for (double t : {0.1, 0.5, 1.0}) {
+      const std::vector<double> after = model.pairDistances(Eigen::VectorXd(a + t * motion), all);
+      for (int pair : all) {
+        if (before[pair] <= 0.0 || after[pair] <= 0.0) continue;  // penetration depths are FCL's estimates
+        EXPECT_LE(std::abs(after[pair] - before[pair]), t * bounds[pair] + 1e-9)
+            << "trial " << trial << ", pair " << pair;
+        ++compared;
+      }
+    }
+    for (int pair : all) static_pairs += bounds[pair] == 0.0;
+  }
+  EXPECT_GT(compared, 10000);
+  EXPECT_GT(static_pairs, 0);  // the base's primitives do not move with the arm and torso
+  EXPECT_THROW(model.pairMotionBounds(Eigen::VectorXd::Zero(2)), InvalidInput);
+}
+
 TEST(CollisionModel, RejectsDuplicateIdsAndBadShapes) {
   WorldObject a{"a", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
   EXPECT_THROW(CollisionModel(test::slider(), {a, a}), InvalidInput);

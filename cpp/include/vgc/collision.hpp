@@ -3,6 +3,7 @@
 /// @brief Collision checking and signed distances between a robot and a world of primitives (FCL).
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,17 +58,20 @@ class CollisionModel {
   /// @brief An upper bound (m) on how far any point of the robot moves along a straight joint-space
   /// motion of |dq| = `joint_motion` (absolute joint displacements, all joints), whatever the start.
   double motionBound(const Eigen::VectorXd& joint_motion) const;
-  /// @brief motionBound for each link's geometry separately (0 for links without geometry).
-  Eigen::VectorXd linkMotionBounds(const Eigen::VectorXd& joint_motion) const;
+  /// @brief For each pair (SignedDistance::pair order), a bound (m) on how much its gap can close along
+  /// that motion: its robot primitive's motion bound, plus the other primitive's for a self pair.
+  Eigen::VectorXd pairMotionBounds(const Eigen::VectorXd& joint_motion) const;
 
   /// @brief True when any robot primitive touches an obstacle or a non-allowed robot primitive.
   bool inCollision(const Eigen::VectorXd& q) const;
   /// @brief All robot/obstacle and non-allowed self pairs closer than `cutoff` (m, >= 0), with gradients.
   std::vector<SignedDistance> signedDistances(const Eigen::VectorXd& q, double cutoff,
                                               bool with_gradients = true) const;
-  /// @brief The signed distances (m) of the given pairs (SignedDistance::pair indices) at `q`, whatever
-  /// their distance: what signedDistances reports for them, without the other pairs' queries.
-  std::vector<double> pairDistances(const Eigen::VectorXd& q, const std::vector<int>& pairs) const;
+  /// @brief The signed distances (m) of the given pairs (SignedDistance::pair indices) at `q`: what
+  /// signedDistances reports for them, without the other pairs' queries. A pair the broad phase proves
+  /// farther apart than `cutoff` (m, >= 0) gets its proof instead, a lower bound beyond the cutoff.
+  std::vector<double> pairDistances(const Eigen::VectorXd& q, const std::vector<int>& pairs,
+                                    double cutoff = INFINITY) const;
   /// @brief The smallest signed distance over all pairs, or `cutoff` when none is closer.
   double minimumDistance(const Eigen::VectorXd& q, double cutoff = 1.0) const;
   /// @brief inCollision for each row of `trajectory` (waypoints x dof).

@@ -11,28 +11,31 @@ namespace vgc {
 
 /// @brief Options of checkTrajectory.
 struct TrajectoryCheckOptions {
-  double min_clearance = 1e-4;          ///< Certified clearance (m) needed everywhere; closer counts as contact.
-  double query_cutoff = 0.1;            ///< Signed distances are computed up to this distance (m).
-  double limit_tolerance = 1e-6;        ///< Allowed joint-limit excess (rad or m) at waypoints.
+  double min_clearance =
+      1e-4;  ///< Clearance (m) every measured gap needs (closer is contact); half is certified everywhere.
+  double query_cutoff = 0.1;      ///< Pairs are measured exactly up to at most this gap (m), beyond by a lower bound.
+  double limit_tolerance = 1e-6;  ///< Allowed joint-limit excess (rad or m) at waypoints.
   int max_queries_per_segment = 20000;  ///< Give up (invalid) after this many distance queries on a segment.
 };
 
 /// @brief What checkTrajectory found.
 struct TrajectoryCheck {
-  bool valid = false;          ///< Every waypoint within limits and every segment certified collision-free.
-  std::string reason;          ///< Why not, when invalid.
-  int segment = -1;            ///< First failing segment (waypoint index of its start), or -1.
-  double min_clearance = 0.0;  ///< Smallest clearance (m) seen at the queried configurations (capped at the cutoff).
-  int queries = 0;             ///< Distance queries made (of every pair within the cutoff, or of the pairs due).
+  bool valid = false;  ///< Every waypoint within limits and every segment certified collision-free.
+  std::string reason;  ///< Why not, when invalid.
+  int segment = -1;    ///< First failing segment (waypoint index of its start), or -1.
+  double min_clearance =
+      0.0;          ///< Smallest gap (m) measured, capped at the cutoff (a lower bound where not a distance).
+  int queries = 0;  ///< Configurations measured (the pairs whose certificates ran out at each).
 };
 
 /// @brief Checks a trajectory (waypoints x dof, full configurations, joint-space straight segments).
 ///
-/// Conservative advancement, pair by pair: a pair measured with gap d is clear for d / (its closing
-/// bound) of the segment, by CollisionModel::linkMotionBounds (a link/obstacle pair closes by at
-/// most the link's bound, a self pair by both links' bounds). Only a pair whose certificate runs out
-/// is measured again; the pairs beyond the cutoff, when any of them could have closed it. The check
-/// cannot miss a thin obstacle between waypoints.
+/// Conservative advancement, pair by pair: a pair measured with gap d stays beyond min_clearance / 2
+/// for (d - min_clearance / 2) / (its closing bound) of a segment, by CollisionModel::pairMotionBounds
+/// (a pair closes by at most its robot primitive's motion bound, a self pair by both primitives').
+/// Only a pair whose certificate runs out is measured again, and certificates carry over from segment
+/// to segment. A pair the broad phase places beyond the gap its certificate needs is measured by that
+/// bound instead of its distance. The check cannot miss a thin obstacle between waypoints.
 TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::MatrixXd& trajectory,
                                 const TrajectoryCheckOptions& options = {});
 
