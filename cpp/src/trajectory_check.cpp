@@ -46,9 +46,9 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
   // last measured (a lower bound where the broad phase placed it beyond the cutoff), less what the
   // motion since could have closed of it. A measured gap must reach min_clearance, so a segment that
   // closes a gap converges on half of it and is rejected within a few queries (the first collision
-  // in time is the one reported, a colliding waypoint included). A pair is measured
-  // again only where its certificate runs out, so a pair that cannot close (a link the trajectory
-  // does not move, against an obstacle) is measured once.
+  // in time is the one reported, a colliding waypoint included). A pair is measured again only where
+  // its certificate runs out, so a pair that cannot close (a link the trajectory does not move,
+  // against an obstacle) is measured once.
   const double target = 0.5 * options.min_clearance;
   struct Certificate {
     double at = 0.0;     // fraction of the current segment where it was measured (0: carried over)
@@ -96,7 +96,8 @@ TrajectoryCheck checkTrajectory(const CollisionModel& model, const Eigen::Matrix
                                                " and " + std::to_string(row + 1));
       }
       // With the pairs due, those past half their certificate: measured now, they need no query of
-      // their own soon, and a query's forward kinematics is most of its cost.
+      // their own soon, and each query costs a forward-kinematics pass (without this, the checks of
+      // RRT-Connect's cage answers made 10 to 14 times the queries).
       due.clear();
       for (int pair : all) {
         const double expires = until(pair);
