@@ -310,6 +310,9 @@ struct CollisionModel::Impl {
   std::vector<std::pair<int, int>> self_pairs;  // primitive indices of non-allowed link pairs
   // reach(j, p): how far (m) primitive p can move per unit of joint j (lever arm bound).
   Eigen::MatrixXd reach;
+  // self_reach(j, s): how fast (m per unit of joint j) self pair s's gap can change: the reach of
+  // the primitive that j moves without the other (0 for a joint above both, which moves them rigidly).
+  Eigen::MatrixXd self_reach;
 
   /// Robot primitives placed by forward kinematics, with their axis-aligned boxes in the base frame.
   struct Placed {
@@ -444,7 +447,6 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
                                    primitive.pose.linear() != Eigen::Matrix3d::Identity()});
     }
   }
-  computeReach();
   for (std::size_t a = 0; a < impl_->primitives.size(); ++a) {
     for (std::size_t b = a + 1; b < impl_->primitives.size(); ++b) {
       if (!robot_->isCollisionAllowed(impl_->primitives[a].link, impl_->primitives[b].link)) {
@@ -452,6 +454,7 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
       }
     }
   }
+  computeReach();
 }
 
 CollisionModel::~CollisionModel() = default;
@@ -475,6 +478,22 @@ void CollisionModel::computeReach() {
       if (slide) lever += std::max(std::abs(robot_->joints()[joint].lower), std::abs(robot_->joints()[joint].upper));
     }
   }
+  // A self pair's gap changes only with the joints that move one of its primitives without the other.
+  impl_->self_reach = Eigen::MatrixXd::Zero(robot_->dof(), static_cast<Eigen::Index>(impl_->self_pairs.size()));
+  for (std::size_t s = 0; s < impl_->self_pairs.size(); ++s) {
+    const auto [a, b] = impl_->self_pairs[s];
+    const std::vector<int>& chain_a = robot_->chain(impl_->primitives[a].link);
+    const std::vector<int>& chain_b = robot_->chain(impl_->primitives[b].link);
+    auto moves = [](const std::vector<int>& chain, int joint) {
+      return std::find(chain.begin(), chain.end(), joint) != chain.end();
+    };
+    for (int joint : chain_a) {
+      if (!moves(chain_b, joint)) impl_->self_reach(joint, static_cast<Eigen::Index>(s)) += impl_->reach(joint, a);
+    }
+    for (int joint : chain_b) {
+      if (!moves(chain_a, joint)) impl_->self_reach(joint, static_cast<Eigen::Index>(s)) += impl_->reach(joint, b);
+    }
+  }
 }
 
 int CollisionModel::pairCount() const {
@@ -491,11 +510,8 @@ Eigen::VectorXd CollisionModel::pairMotionBounds(const Eigen::VectorXd& joint_mo
   const Eigen::Index objects = static_cast<Eigen::Index>(impl_->obstacles.size());
   Eigen::VectorXd pairs(pairCount());
   for (Eigen::Index p = 0; p < bounds.size(); ++p) pairs.segment(p * objects, objects).setConstant(bounds[p]);
-  const Eigen::Index first_self_pair = bounds.size() * objects;
-  for (std::size_t s = 0; s < impl_->self_pairs.size(); ++s) {
-    const auto [a, b] = impl_->self_pairs[s];
-    pairs[first_self_pair + static_cast<Eigen::Index>(s)] = bounds[a] + bounds[b];
-  }
+  pairs.tail(static_cast<Eigen::Index>(impl_->self_pairs.size())) =
+      (joint_motion.cwiseAbs().transpose() * impl_->self_reach).transpose();
   return pairs;
 }
 

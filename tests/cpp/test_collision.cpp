@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -401,6 +402,27 @@ TEST(CollisionModel, NoPairClosesFasterThanItsMotionBound) {
   }
   EXPECT_GT(compared, 10000);
   EXPECT_GT(static_pairs, 0);  // the base's primitives do not move with the arm and torso
+  // The torso lift carries the head and the arm rigidly: of the self pairs, only those with a
+  // link it does not move (the base) can close.
+  Eigen::VectorXd lift = Eigen::VectorXd::Zero(robot->dof());
+  const int torso = robot->jointIndex("torso_lift_joint");
+  lift[torso] = 0.1;
+  const Eigen::VectorXd lifted = model.pairMotionBounds(lift);
+  int rigid = 0;
+  auto moved = [&](int link) {
+    const auto& chain = robot->chain(link);
+    return std::find(chain.begin(), chain.end(), torso) != chain.end();
+  };
+  for (const auto& entry : model.signedDistances(robot->namedConfiguration("tuck"), 100.0, false)) {
+    if (entry.other_link < 0) continue;
+    if (moved(entry.link) == moved(entry.other_link)) {
+      EXPECT_EQ(lifted[entry.pair], 0.0) << "pair " << entry.pair;
+      ++rigid;
+    } else {
+      EXPECT_NEAR(lifted[entry.pair], 0.1, 1e-15) << "pair " << entry.pair;  // a slide moves by its travel
+    }
+  }
+  EXPECT_GT(rigid, 10);
   EXPECT_THROW(model.pairMotionBounds(Eigen::VectorXd::Zero(2)), InvalidInput);
 }
 
