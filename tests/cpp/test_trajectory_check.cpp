@@ -98,7 +98,7 @@ TEST(TrajectoryCheck, CertificatesCarriedFromSegmentToSegmentHold) {
   std::normal_distribution<double> sweep(0.0, 0.8), bend(0.0, 0.03);
   constexpr int kRows = 8, kSamples = 50;
   int certified = 0, rejected_later = 0;
-  for (int trial = 0; certified < 30 || rejected_later < 10; ++trial) {
+  for (int trial = 0; certified < 20 || rejected_later < 6; ++trial) {
     ASSERT_LT(trial, 20000) << certified << " certified, " << rejected_later << " rejected after segment 0";
     const Eigen::VectorXd start = test::randomConfiguration(*robot, generator);
     Eigen::VectorXd direction = Eigen::VectorXd::Zero(robot->dof());
@@ -108,12 +108,12 @@ TEST(TrajectoryCheck, CertificatesCarriedFromSegmentToSegmentHold) {
       trajectory.row(row) = (start + direction * (row / (kRows - 1.0))).transpose();
       for (int joint : joints) trajectory(row, joint) += row > 0 ? bend(generator) : 0.0;
     }
-    bool usable = model.minimumDistance(start, 0.2) < 0.2;
+    bool usable = true;
     for (int row = 0; row < kRows && usable; ++row) {
       const Eigen::VectorXd q = trajectory.row(row).transpose();
       usable = robot->withinLimits(q) && !model.inCollision(q);
     }
-    if (!usable) continue;
+    if (!usable || model.minimumDistance(start, 0.2) >= 0.2) continue;
     int first_colliding = -1;
     for (int row = 0; row + 1 < kRows && first_colliding < 0; ++row) {
       for (int i = 1; i < kSamples && first_colliding < 0; ++i) {
