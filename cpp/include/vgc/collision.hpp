@@ -59,8 +59,8 @@ class CollisionModel {
   /// motion of |dq| = `joint_motion` (absolute joint displacements, all joints), whatever the start.
   double motionBound(const Eigen::VectorXd& joint_motion) const;
   /// @brief For each pair (SignedDistance::pair order), a bound (m) on how much its gap can close along
-  /// that motion: its robot primitive's motion bound; for a self pair, the joints' that move one
-  /// primitive without the other (those above both move the pair rigidly).
+  /// that motion: its robot primitive's motion bound; for a self pair, that bound over the joints that
+  /// move one primitive without the other (those above both move the pair rigidly).
   Eigen::VectorXd pairMotionBounds(const Eigen::VectorXd& joint_motion) const;
 
   /// @brief True when any robot primitive touches an obstacle or a non-allowed robot primitive.

@@ -11,8 +11,7 @@ namespace vgc {
 
 /// @brief Options of checkTrajectory.
 struct TrajectoryCheckOptions {
-  double min_clearance =
-      1e-4;  ///< Clearance (m) every measured gap needs (closer is contact); half is certified everywhere.
+  double min_clearance = 1e-4;    ///< Each measured gap needs this (m); half of it is certified everywhere.
   double query_cutoff = 0.1;      ///< Pairs are measured exactly up to at most this gap (m), beyond by a lower bound.
   double limit_tolerance = 1e-6;  ///< Allowed joint-limit excess (rad or m) at waypoints.
   int max_queries_per_segment = 20000;  ///< Give up (invalid) after this many distance queries on a segment.
@@ -20,12 +19,11 @@ struct TrajectoryCheckOptions {
 
 /// @brief What checkTrajectory found.
 struct TrajectoryCheck {
-  bool valid = false;  ///< Every waypoint within limits and every segment certified collision-free.
-  std::string reason;  ///< Why not, when invalid.
-  int segment = -1;    ///< First failing segment (waypoint index of its start), or -1.
-  double min_clearance =
-      0.0;          ///< Smallest gap (m) measured, capped at the cutoff (a lower bound where not a distance).
-  int queries = 0;  ///< Configurations measured (the pairs whose certificates ran out at each).
+  bool valid = false;          ///< Every waypoint within limits and every segment certified collision-free.
+  std::string reason;          ///< Why not, when invalid.
+  int segment = -1;            ///< First failing segment (waypoint index of its start), or -1.
+  double min_clearance = 0.0;  ///< Smallest gap (m) measured, capped at the cutoff; may be a lower bound.
+  int queries = 0;             ///< Configurations measured (the pairs whose certificates ran out at each).
 };
 
 /// @brief Checks a trajectory (waypoints x dof, full configurations, joint-space straight segments).
