@@ -272,6 +272,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readwrite("require_free_ik", &TrajOptOptions::require_free_ik)
       .def_readwrite("max_iterations", &TrajOptOptions::max_iterations)
       .def_readwrite("max_refinements", &TrajOptOptions::max_refinements)
+      .def_readwrite("refine_after_stall", &TrajOptOptions::refine_after_stall)
       .def_readwrite("time_limit", &TrajOptOptions::time_limit)
       .def_readwrite("print_level", &TrajOptOptions::print_level);
 

@@ -417,6 +417,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
     double previous_worst = INFINITY;
     bool only_goal_stuck = false;  // stalled with every collision row within the tolerance
+    bool collision_left = false;   // the penalties left a collision beyond the tolerance at the samples
     for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
       for (bool converged = false; !converged;) {
         if (result.iterations >= options.max_iterations || elapsed() >= options.time_limit) {
@@ -469,6 +470,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       if (out_of_budget) break;
       const Violation reached = violationAtQ();
       const double worst = std::max(reached.collision_max, reached.goal_max);
+      collision_left = reached.collision_max > tolerance;
       if (worst <= tolerance) break;
       // A penalty increase that cut the worst violation by less than a tenth met an infeasible
       // stationary point: larger penalties rarely leave it (replayed runs of the paper's scenes took
@@ -485,7 +487,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     if (out_of_budget) break;  // no round can use denser samples; the final dense check decides
     // Denser samples only add collision rows: they cannot bring a goal the penalty failed to reach
     // any nearer (541 recorded runs of ours on Box Shelf and Box Table: 2% fewer SQP iterations).
-    if (only_goal_stuck) break;
+    // Where the penalties left a collision at the samples themselves, denser samples free the
+    // trajectory only now and then (5 of 155 such runs of ours on MotionBenchMaker grasp tasks).
+    if (only_goal_stuck || (collision_left && !options.refine_after_stall)) break;
     bool densified = false;
     const Eigen::MatrixXd full = fullTrajectory(q);
     for (int k = 0; k + 1 < waypoints; ++k) {

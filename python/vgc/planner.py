@@ -49,6 +49,7 @@ class PlannerOptions:
     rrt_dynamic_domain: bool = True  # RRT-Connect initialisations: vgc's dynamic-domain variant (baseline: OMPL's).
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
+    trajopt_refine_after_stall: bool = False  # TrajOpt runs try denser samples also where penalties left a collision.
     relaxed_stop: bool = False  # Runs at mu > mu_max stop once within mu: faster, but commit costlier waypoints.
     batch: int = 1  # At least this many grasps per commitment check, side by side (1: the paper's algorithm).
     workers: int = 1  # Threads for TrajOpt runs side by side (independent outer runs, refinements); same answer.
@@ -141,6 +142,7 @@ class _Solver:
         options.safety_distance = self.options.safety_distance
         options.object_safety_distance = {self.target_index: 0.5 * self.clearance}
         options.max_iterations = self.options.trajopt_iterations
+        options.refine_after_stall = self.options.trajopt_refine_after_stall
         relaxed = run.tolerance > self.options.mu_max * (1 + 1e-9) and self.options.relaxed_stop
         options.stop_at_tolerance = relaxed or not run.polish
         options.require_free_ik = run.redrawable

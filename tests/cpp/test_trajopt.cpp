@@ -234,6 +234,30 @@ TEST(TrajOpt, ImpossibleProblemFailsWithAReason) {
   EXPECT_GT(result.constraint_violation, 1e-3);
 }
 
+TEST(TrajOpt, APenaltyThatLeavesACollisionEndsTheCallUnlessDenserSamplesAreAsked) {
+  // Steps of at most 0.25 m cannot jump the 0.5 m that the ball cannot enter, so a waypoint stays in
+  // the wall: the penalties stall with the collision at the samples.
+  auto robot = test::slider();
+  WorldObject wall{"wall", Shape::box(0.3, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  const CollisionModel model(robot, {wall});
+  auto solve = [&](bool refine_after_stall) {
+    TrajOptOptions options;
+    options.refine_after_stall = refine_after_stall;
+    options.max_joint_step = 0.25;
+    return solveTrajOpt(model, {0}, Eigen::VectorXd::Constant(1, -1.0),
+                        TrajOptGoal::jointGoal(Eigen::VectorXd::Constant(1, 1.0)), Eigen::MatrixXd(), 1e-3, 10,
+                        options);
+  };
+  const TrajOptResult with_rounds = solve(true);
+  const TrajOptResult without = solve(false);
+  EXPECT_FALSE(with_rounds.success);
+  EXPECT_FALSE(without.success);
+  EXPECT_GT(without.collision_violation, 1e-3);
+  // The rounds of denser samples cost SQP iterations of their own; without them the call ends there.
+  EXPECT_LT(without.iterations, with_rounds.iterations);
+  EXPECT_EQ(without.status, "converged");
+}
+
 TEST(TrajOpt, ACallTheTimeLimitEndsSaysSo) {
   // Through a wall with no time to optimise: the call fails as timed out, and the dense check of a
   // trajectory that already violates the constraints is not run.

@@ -345,6 +345,22 @@ def test_a_grasp_whose_gripper_hits_an_obstacle_gets_no_rrt_connect_search(monke
     assert optimised and optimised <= set(searched)
 
 
+@pytest.mark.parametrize("refine_after_stall", [False, True])
+def test_trajopt_runs_try_denser_samples_after_a_stall_only_when_asked(monkeypatch, refine_after_stall):
+    """The planner's option reaches every TrajOpt run (off by default: docs/grasps.md)."""
+    asked, solve = [], _core.solveTrajOpt
+
+    def record(*args):
+        asked.append(args[-1].refine_after_stall)
+        return solve(*args)
+
+    monkeypatch.setattr(vgc.planner._core, "solveTrajOpt", record)
+    options = planner_options(max_iterations=2, trajopt_refine_after_stall=refine_after_stall)
+    plan(vgc.load_scene("box_table"), method="ours", seed=0, options=options)
+    assert asked and set(asked) == {refine_after_stall}
+    assert PlannerOptions().trajopt_refine_after_stall is False
+
+
 def test_with_rrt_connect_starts_a_grasp_ik_rules_out_is_not_optimised(monkeypatch):
     """A drawn grasp whose RRT-Connect goals IK rules out (no solution in all its attempts, or every
     solution colliding) is rejected with TrajOpt's status for it, without TrajOpt, whose own IK
