@@ -96,6 +96,12 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   }
   const int m = static_cast<int>(joints.size());
   Eigen::VectorXd q = seed_configuration;
+  // Storage for the whole search: an iteration allocates nothing, and places only `link`'s chain.
+  std::vector<Eigen::Isometry3d> poses, candidate_poses;
+  Eigen::VectorXd candidate, step(m);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> j(6, m);
+  Eigen::MatrixXd normal(6, 6);
+  Eigen::LDLT<Eigen::MatrixXd> normal_ldlt(6);
   for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
     if (attempt > 0 && elapsed() > options.time_limit) break;
     ++result.attempts;
@@ -109,10 +115,10 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
       }
     }
     project(robot, joints, seed_configuration, q);
+    linkPosesTo(robot, q, link, poses);
     double damping = 1e-3;
     for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
       ++result.iterations;
-      const auto poses = linkPoses(robot, q);
       const Eigen::Matrix<double, 6, 1> error = poseError(poses[link], target);
       if (error.head<3>().norm() < options.position_tolerance &&
           error.tail<3>().norm() < options.orientation_tolerance) {
@@ -120,17 +126,19 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
         break;
       }
       const Jacobian full = pointJacobian(robot, poses, link, poses[link].translation());
-      Eigen::Matrix<double, 6, Eigen::Dynamic> j(6, m);
       for (int k = 0; k < m; ++k) j.col(k) = full.col(joints[k]);
       // Levenberg-Marquardt: accept a step only if it reduces the error, else damp harder.
-      const Eigen::MatrixXd normal = j * j.transpose() + damping * Eigen::MatrixXd::Identity(6, 6);
-      const Eigen::VectorXd step = j.transpose() * normal.ldlt().solve(error);
-      Eigen::VectorXd candidate = q;
+      normal.noalias() = j * j.transpose();
+      normal.diagonal().array() += damping;
+      step.noalias() = j.transpose() * normal_ldlt.compute(normal).solve(error);
+      candidate = q;
       for (int k = 0; k < m; ++k) candidate[joints[k]] += step[k];
       project(robot, joints, seed_configuration, candidate);
-      const double candidate_error = poseError(linkPose(robot, candidate, link), target).norm();
+      linkPosesTo(robot, candidate, link, candidate_poses);
+      const double candidate_error = poseError(candidate_poses[link], target).norm();
       if (candidate_error < error.norm()) {
-        q = candidate;
+        q.swap(candidate);
+        poses.swap(candidate_poses);
         damping = std::max(damping * 0.3, 1e-9);
       } else {
         damping *= 10.0;

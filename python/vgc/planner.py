@@ -10,6 +10,7 @@ import math
 import queue
 import threading
 import time
+from collections import Counter
 from concurrent.futures import Future
 from dataclasses import dataclass, field, replace
 
@@ -802,9 +803,20 @@ def _best_or_failure(query: _Query, best):
         return np.asarray(best[0].trajectory), best[1], "solved", ""
     timed_out = query.remaining() <= 0
     status = "time_limit" if timed_out else "no_solution"
-    tried = len(query.runs)
     reason = "the time limit ran out" if timed_out else "no TrajOpt run gave a valid trajectory"
-    return None, None, status, f"{reason} ({tried} run(s))"
+    return None, None, status, f"{reason} ({_outcome_summary(query.runs)})"
+
+
+def _outcome_summary(runs) -> str:
+    """What a query's runs came to, e.g. '15 TrajOpt run(s), 1485 grasp(s) rejected before
+    optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first)."""
+    optimised = sum(1 for r in runs if r["kind"] != "rejected")
+    rejected = len(runs) - optimised
+    statuses = Counter(r["status"] for r in runs).most_common()
+    listed = ", ".join(f"{status} {count}" for status, count in statuses)
+    return f"{optimised} TrajOpt run(s), {rejected} grasp(s) rejected before optimising" + (
+        f"; {listed}" if listed else ""
+    )
 
 
 def planner_options(**overrides) -> PlannerOptions:

@@ -132,6 +132,29 @@ TEST(Kinematics, JacobianMatchesFiniteDifferences) {
   }
 }
 
+TEST(Kinematics, PosesToALinkAreItsChainsPosesAmongAllAndLeaveTheOthersAlone) {
+  const auto robot = test::fetch();
+  std::mt19937_64 generator(3);
+  const Eigen::Isometry3d sentinel = Eigen::Translation3d(7.0, 7.0, 7.0) * Eigen::Isometry3d::Identity();
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    const auto all = linkPoses(*robot, q);
+    for (int link = 0; link < static_cast<int>(robot->links().size()); ++link) {
+      std::vector<bool> on_chain(robot->links().size(), false);
+      for (int l = link; l >= 0; l = robot->links()[l].parent) on_chain[l] = true;
+      std::vector<Eigen::Isometry3d> poses(robot->links().size(), sentinel);
+      linkPosesTo(*robot, q, link, poses);
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        // The same arithmetic: equal to the last bit on the chain, untouched off it.
+        const Eigen::Isometry3d& expected = on_chain[i] ? all[i] : sentinel;
+        EXPECT_EQ(poses[i].matrix(), expected.matrix()) << robot->links()[link].name << " / " << robot->links()[i].name;
+      }
+    }
+  }
+  std::vector<Eigen::Isometry3d> poses;
+  EXPECT_THROW(linkPosesTo(*robot, robot->defaultConfiguration(), 999, poses), InvalidInput);
+}
+
 TEST(Kinematics, BadLinkOrPointRaises) {
   const auto robot = test::fetch();
   const Eigen::VectorXd q = robot->defaultConfiguration();

@@ -556,6 +556,11 @@ def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
     assert result.details["rejected_grasps"] == PlannerOptions().max_iterations * (PlannerOptions().grasp_draws - 1)
     statuses = {r["status"] for r in result.details["iterations"]}
     assert statuses == {"unreachable_goal" if case == "out of reach" else "invalid_goal"}
+    # The message counts the two kinds of run apart and names what they came to.
+    runs = len(result.details["iterations"])
+    rejected = result.details["rejected_grasps"]
+    assert f"{runs - rejected} TrajOpt run(s), {rejected} grasp(s) rejected" in result.message
+    assert f"{statuses.pop()} {runs}" in result.message
 
 
 def test_a_grasp_whose_every_ik_solution_collides_is_drawn_again_not_optimised():

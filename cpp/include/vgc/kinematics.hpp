@@ -18,6 +18,10 @@ std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::V
 /// @brief linkPoses into `poses`, reusing its storage (no allocation once it holds every link).
 void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses);
 
+/// @brief linkPoses of `link` and its ancestors only, into `poses` (sized to every link; the other
+/// entries keep what they held): all that pointJacobian and poseError need for that link.
+void linkPosesTo(const RobotModel& robot, const Eigen::VectorXd& q, int link, std::vector<Eigen::Isometry3d>& poses);
+
 /// @brief Pose of one link in the robot base frame.
 Eigen::Isometry3d linkPose(const RobotModel& robot, const Eigen::VectorXd& q, int link);
 
