@@ -14,7 +14,8 @@ const Eigen::Isometry3d kBase = Eigen::Isometry3d::Identity();
 // axis, which passes through the origin and is given in the parent's frame. Not
 // KDL::Segment::pose: KDL::Joint caches its last rotation in mutable members, a data race when
 // threads share a robot (seen: wrong poses under two threads).
-void placeLink(const Link& link, const Eigen::Isometry3d& parent, const Eigen::VectorXd& q, Eigen::Isometry3d& pose) {
+[[gnu::always_inline]] inline void placeLink(const Link& link, const Eigen::Isometry3d& parent,
+                                             const Eigen::VectorXd& q, Eigen::Isometry3d& pose) {
   Eigen::Vector3d translation = link.origin_pose.translation();
   const bool turns = link.joint >= 0 && !link.prismatic;
   if (link.joint >= 0 && link.prismatic) translation += q[link.joint] * link.axis;
