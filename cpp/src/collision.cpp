@@ -306,6 +306,8 @@ struct CollisionModel::Impl {
     bool is_box;                  // a box, so half_extent is the shape itself
   };
   std::vector<RobotPrimitive> primitives;
+  std::vector<int> moving_primitives;  // those some joint moves: no joint moves the others' poses
+  bool fixed_part_collides = false;    // a primitive no joint moves overlaps an obstacle
   std::vector<Obstacle> obstacles;
   std::vector<std::pair<int, int>> self_pairs;  // primitive indices of non-allowed link pairs
   // reach(j, p): how far (m) primitive p can move per unit of joint j (lever arm bound).
@@ -359,21 +361,28 @@ struct CollisionModel::Impl {
   [[gnu::noinline]] bool collides(const RobotModel& robot, const Eigen::VectorXd& q, Scratch& scratch) const {
     linkPoses(robot, q, scratch.poses);
     place(scratch.poses, scratch.placed);
+    if (fixed_part_collides) return true;
     const Placed& placed = scratch.placed;
-    // Past the broad phase, two boxes overlap: its separating-axis test is exact for them.
-    for (std::size_t i = 0; i < primitives.size(); ++i) {
-      for (const auto& obstacle : obstacles) {
-        if (apart(placed, i, obstacle, 0.0)) continue;
-        if ((primitives[i].is_box && obstacle.is_box) ||
-            collide(*primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) {
-          return true;
-        }
-      }
+    for (int i : moving_primitives) {
+      if (primitiveHitsObstacle(placed, i)) return true;
     }
     for (const auto& [a, b] : self_pairs) {
       if (apart(placed, a, b, 0.0)) continue;
       if ((primitives[a].is_box && primitives[b].is_box) ||
           collide(*primitives[a].geometry, placed.poses[a], *primitives[b].geometry, placed.poses[b])) {
+        return true;
+      }
+    }
+    return false;
+  }
+
+  /// Whether placed primitive i overlaps an obstacle. Past the broad phase, two boxes overlap: its
+  /// separating-axis test is exact for them.
+  bool primitiveHitsObstacle(const Placed& placed, std::size_t i) const {
+    for (const auto& obstacle : obstacles) {
+      if (apart(placed, i, obstacle, 0.0)) continue;
+      if ((primitives[i].is_box && obstacle.is_box) ||
+          collide(*primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) {
         return true;
       }
     }
@@ -445,6 +454,15 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
                                    makeGeometry(primitive.shape), halfExtent(primitive.shape),
                                    primitive.shape.type == ShapeType::Box,
                                    primitive.pose.linear() != Eigen::Matrix3d::Identity()});
+    }
+  }
+  // A primitive whose link no joint moves has one pose: whether it hits an obstacle is decided once.
+  const Impl::Placed placed = impl_->place(linkPoses(*robot_, robot_->defaultConfiguration()));
+  for (std::size_t p = 0; p < impl_->primitives.size(); ++p) {
+    if (!robot_->chain(impl_->primitives[p].link).empty()) {
+      impl_->moving_primitives.push_back(static_cast<int>(p));
+    } else {
+      impl_->fixed_part_collides |= impl_->primitiveHitsObstacle(placed, p);
     }
   }
   for (std::size_t a = 0; a < impl_->primitives.size(); ++a) {

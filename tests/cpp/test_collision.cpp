@@ -307,6 +307,24 @@ TEST(CollisionModel, CollidesExactlyWhereASignedDistanceIsNegative) {
   EXPECT_GE(others, 20);
 }
 
+TEST(CollisionModel, AnObstacleInTheFixedBaseCollidesAtEveryConfiguration) {
+  // No joint moves the base, so its verdict against the world is decided once, at construction.
+  const auto robot = test::fetch();
+  const int base = robot->linkIndex("base_link");
+  ASSERT_TRUE(robot->chain(base).empty());
+  const Eigen::Isometry3d at_base = Eigen::Translation3d(0.2, 0.0, 0.1) * Eigen::Isometry3d::Identity();
+  const CollisionModel model(robot, {{"stool", Shape::box(0.1, 0.1, 0.1), at_base}});
+  std::mt19937_64 generator(5);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd q = test::randomConfiguration(*robot, generator);
+    bool base_penetrates = false;
+    for (const auto& entry : model.signedDistances(q, 0.0, false))
+      base_penetrates |= entry.link == base && entry.distance < 0.0;
+    EXPECT_TRUE(base_penetrates) << "trial " << trial;
+    EXPECT_TRUE(model.inCollision(q)) << "trial " << trial;
+  }
+}
+
 TEST(CollisionModel, PairDistancesAreThoseOfSignedDistances) {
   const auto robot = test::fetch();
   WorldObject shelf{"shelf", Shape::box(0.4, 1.0, 0.02), Eigen::Isometry3d::Identity()};
