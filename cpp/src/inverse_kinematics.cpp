@@ -96,8 +96,8 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   }
   const int m = static_cast<int>(joints.size());
   Eigen::VectorXd q = seed_configuration;
-  // Storage kept across iterations (only the Jacobian and the normal equations' solution are
-  // allocated per iteration), which place only `link`'s chain.
+  // Storage kept across iterations (about 1.5 heap allocations per iteration remain, measured,
+  // most of them pointJacobian's result), which place only `link`'s chain.
   std::vector<Eigen::Isometry3d> poses, candidate_poses;
   Eigen::VectorXd candidate, step(m);
   Eigen::Matrix<double, 6, Eigen::Dynamic> j(6, m);
