@@ -474,8 +474,7 @@ def _finish(query: _Query, method, seed, trajectory, grasp, status, message) -> 
     details = {
         "target": query.target,
         "grasp": None if grasp is None else {**grasp.to_dict(), "parameters": grasp.parameters},
-        "trajopt_runs": sum(1 for r in query.runs if r["kind"] in ("outer", "refinement")),
-        "rejected_grasps": sum(1 for r in query.runs if r["kind"] == "rejected"),
+        **_run_counts(query.runs),
         "iterations": query.runs,
         "options": _options_dict(query.options),
     }
@@ -807,16 +806,21 @@ def _best_or_failure(query: _Query, best):
     return None, None, status, f"{reason} ({_outcome_summary(query.runs)})"
 
 
+def _run_counts(runs) -> dict:
+    """The result's `trajopt_runs` (outer runs and refinements) and `rejected_grasps`."""
+    kinds = Counter(r["kind"] for r in runs)
+    return {"trajopt_runs": kinds["outer"] + kinds["refinement"], "rejected_grasps": kinds["rejected"]}
+
+
 def _outcome_summary(runs) -> str:
     """What a query's runs came to, e.g. '15 TrajOpt run(s), 1485 grasp(s) rejected before
     optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first)."""
-    optimised = sum(1 for r in runs if r["kind"] != "rejected")
-    rejected = len(runs) - optimised
+    counts = _run_counts(runs)
     statuses = Counter(r["status"] for r in runs).most_common()
     listed = ", ".join(f"{status} {count}" for status, count in statuses)
-    return f"{optimised} TrajOpt run(s), {rejected} grasp(s) rejected before optimising" + (
-        f"; {listed}" if listed else ""
-    )
+    trajopt, rejected = counts["trajopt_runs"], counts["rejected_grasps"]
+    summary = f"{trajopt} TrajOpt run(s), {rejected} grasp(s) rejected before optimising"
+    return f"{summary}; {listed}" if listed else summary
 
 
 def planner_options(**overrides) -> PlannerOptions:
