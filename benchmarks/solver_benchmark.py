@@ -6,13 +6,14 @@ from the straight line and from either one's path. Success means the dense check
 one table; --out writes every run as JSON lines.
 
     python benchmarks/solver_benchmark.py [--problems 10] [--seeds 1] [--waypoints 25]
-        [--scenarios table_pick_fetch,box_fetch] [--methods trajopt/rrt_connect,...]
+        [--scenarios table_pick_fetch,box_fetch] [--methods trajopt/rrt_connect,...] [--rrt-searches 1,2]
 
 --scenarios and --methods (solver/initial, as in the table) run a part, e.g. for a profiler.
+--rrt-searches runs each method that calls RRT-Connect once per count of searches raced (`x2` in
+the table), side by side: the counts take turns problem by problem, in alternating order.
 """
 
 import argparse
-import itertools
 import json
 import platform
 import time
@@ -72,6 +73,11 @@ def chosen(text: str, allowed, option: str, parser: argparse.ArgumentParser) -> 
     return names
 
 
+def label(solver: str, initial: str, searches: int) -> str:
+    """A run's method, as its JSON line names it: solver/initial, then xN for N searches raced."""
+    return f"{solver}/{initial}" + (f"/x{searches}" if searches > 1 else "")
+
+
 def main():
     parser = problem_arguments(__doc__, time_limit=10.0)
     parser.add_argument("--seeds", type=int, default=1, help="seeds per problem, from --seed on")
@@ -80,27 +86,41 @@ def main():
     )
     methods = ",".join(f"{solver}/{initial}" for solver, initial in METHODS)
     parser.add_argument("--methods", default=methods, help="comma-separated, from " + methods)
+    parser.add_argument("--rrt-searches", default="1", help="comma-separated counts of RRT-Connect searches raced")
     args = parser.parse_args()
     scenarios = chosen(args.scenarios, SCENARIOS, "--scenarios", parser)
     chosen_methods = [tuple(m.split("/")) for m in chosen(args.methods, methods.split(","), "--methods", parser)]
+    try:
+        counts = [int(count) for count in args.rrt_searches.split(",")]
+    except ValueError:
+        parser.error(f"--rrt-searches: expected comma-separated integers, got {args.rrt_searches!r}")
+    variants = []
+    for solver, initial in chosen_methods:
+        uses_rrt = "rrt_connect" in solver or "rrt_connect" in initial
+        variants += [(solver, initial, count) for count in (counts if uses_rrt else [1])]
     runs = []
     started = time.perf_counter()
+    turn = 0
     for scenario in scenarios:
         for task, scene, goal in collision_free_problems(scenario, args.problems):
-            for seed, (solver, initial) in itertools.product(range(args.seed, args.seed + args.seeds), chosen_methods):
-                result = solve(scene, goal, solver, seed, args.waypoints, args.time_limit, initial=initial)
-                runs.append(
-                    {
-                        "scenario": scenario,
-                        "index": task["index"],
-                        "seed": seed,
-                        "method": f"{solver}/{initial}",
-                        "success": result.success,
-                        "time_s": result.planning_time_s,
-                        "cost": result.cost,
-                        "status": result.status,
-                    }
-                )
+            for seed in range(args.seed, args.seed + args.seeds):
+                turn += 1
+                for solver, initial, count in variants if turn % 2 else variants[::-1]:
+                    result = solve(
+                        scene, goal, solver, seed, args.waypoints, args.time_limit, initial=initial, rrt_searches=count
+                    )
+                    runs.append(
+                        {
+                            "scenario": scenario,
+                            "index": task["index"],
+                            "seed": seed,
+                            "method": label(solver, initial, count),
+                            "success": result.success,
+                            "time_s": result.planning_time_s,
+                            "cost": result.cost,
+                            "status": result.status,
+                        }
+                    )
     wall = time.perf_counter() - started
     if args.out:
         args.out.write_text("".join(json.dumps(r) + "\n" for r in runs))
@@ -108,12 +128,13 @@ def main():
     print("| scenario | method | success | median time (s) | median cost (successes) |")
     print("|---|---|---|---|---|")
     for scenario in scenarios:
-        for solver, initial in chosen_methods:
-            rows = [r for r in runs if r["scenario"] == scenario and r["method"] == f"{solver}/{initial}"]
+        for solver, initial, count in variants:
+            rows = [r for r in runs if r["scenario"] == scenario and r["method"] == label(solver, initial, count)]
             ok = [r for r in rows if r["success"]]
             cost = f"{np.median([r['cost'] for r in ok]):.2f}" if ok else "-"
+            races = f" x{count}" if count > 1 else ""
             print(
-                f"| {scenario} | {solver} from {initial} | {len(ok)}/{len(rows)} | "
+                f"| {scenario} | {solver} from {initial}{races} | {len(ok)}/{len(rows)} | "
                 f"{np.median([r['time_s'] for r in rows]):.3f} | {cost} |"
             )
 

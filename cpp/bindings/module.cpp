@@ -39,6 +39,7 @@ PYBIND11_MODULE(_core, core) {
   m.attr("kMaxExtent") = kMaxExtent;
   m.attr("kMaxLinks") = RobotModel::kMaxLinks;
   m.attr("kMaxTrajOptWaypoints") = kMaxTrajOptWaypoints;
+  m.attr("kMaxRrtSearches") = kMaxRrtSearches;
 
   // vgc.errors.InvalidInputError carries source and field; raise it for vgc::InvalidInput.
   py::register_exception_translator([](std::exception_ptr pointer) {
@@ -308,7 +309,8 @@ PYBIND11_MODULE(_core, core) {
       .def_readwrite("resolution", &RrtConnectOptions::resolution)
       .def_readwrite("simplify", &RrtConnectOptions::simplify)
       .def_readwrite("waypoints", &RrtConnectOptions::waypoints)
-      .def_readwrite("seed", &RrtConnectOptions::seed);
+      .def_readwrite("seed", &RrtConnectOptions::seed)
+      .def_readwrite("searches", &RrtConnectOptions::searches);
 
   Class<RrtConnectResult>(m, "RrtConnectResult")
       .def_readonly("success", &RrtConnectResult::success)
@@ -318,6 +320,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readonly("cost", &RrtConnectResult::cost)
       .def_readonly("planning_time", &RrtConnectResult::planning_time)
       .def_readonly("samples", &RrtConnectResult::samples)
+      .def_readonly("draws", &RrtConnectResult::draws)
       .def_readonly("goal_index", &RrtConnectResult::goal_index);
 
   m.def("planRrtConnect", &planRrtConnect, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goals"),

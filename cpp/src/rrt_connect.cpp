@@ -9,9 +9,14 @@
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
+#include <limits>
 #include <memory>
+#include <thread>
 #include <utility>
 
 #include "dynamic_domain_rrt_connect.hpp"
@@ -24,6 +29,10 @@ namespace og = ompl::geometric;
 
 namespace vgc {
 namespace {
+
+/// Search i of a race is seeded with seed + i * this (mod 2^32): the golden-ratio stride, so that
+/// the searches of nearby seeds do not share generators.
+constexpr std::uint32_t kSearchSeedStride = 0x9E3779B9u;
 
 /// A uniform sampler whose generator is seeded per query (OMPL's global seed is per process),
 /// counting its uniform samples (both RRT-Connects draw one per iteration, and no other kind).
@@ -90,32 +99,23 @@ void checkOptions(const RrtConnectOptions& options) {
   if (!(options.resolution >= 1e-4 && options.resolution < 1.0)) {
     fail("resolution", "must be at least 1e-4 and less than 1, got " + numberText(options.resolution));
   }
+  if (options.searches < 1 || options.searches > kMaxRrtSearches) {
+    fail("searches",
+         "must be from 1 to " + std::to_string(kMaxRrtSearches) + ", got " + std::to_string(options.searches));
+  }
   if (options.waypoints < 2 || options.waypoints > kMaxRrtWaypoints) {
     fail("waypoints",
          "must be from 2 to " + std::to_string(kMaxRrtWaypoints) + ", got " + std::to_string(options.waypoints));
   }
 }
 
-}  // namespace
-
-RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
-                                const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
-                                const RrtConnectOptions& options) {
-  const auto clock_start = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
+/// One seeded search: OMPL's SimpleSetup over the group's joint space, its own planner and
+/// generators, so that searches run side by side. `stop(draws)` ends it early (a race lost).
+RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
+                        const std::vector<Eigen::VectorXd>& goals, const RrtConnectOptions& options, std::uint32_t seed,
+                        const std::function<bool(std::int64_t)>& stop, const std::function<double()>& elapsed) {
   const RobotModel& robot = model.robot();
-  robot.checkConfiguration(start, "start");
-  robot.checkJoints(joints, "planRrtConnect");
   const int m = static_cast<int>(joints.size());
-  if (goals.empty()) throw InvalidInput("planRrtConnect", "goals", "no goal configuration");
-  for (const auto& goal : goals) {
-    if (goal.size() != m || !goal.allFinite()) {
-      throw InvalidInput("planRrtConnect", "goals", "each goal needs " + std::to_string(m) + " finite values");
-    }
-  }
-  checkOptions(options);
-  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
-
   auto toFull = [&](const ob::State* state) {
     Eigen::VectorXd q = start;
     const auto* values = state->as<ob::RealVectorStateSpace::StateType>()->values;
@@ -135,9 +135,8 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   space->setBounds(bounds);
   auto samples = std::make_shared<std::int64_t>(0);
-  space->setStateSamplerAllocator([seed = options.seed, samples](const ob::StateSpace* s) {
-    return std::make_shared<SeededSampler>(s, seed, samples);
-  });
+  space->setStateSamplerAllocator(
+      [seed, samples](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed, samples); });
   og::SimpleSetup setup(space);
   const ob::SpaceInformationPtr si = setup.getSpaceInformation();
   setup.setStateValidityChecker([&](const ob::State* state) {
@@ -159,7 +158,6 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   for (int j = 0; j < m; ++j) start_state[j] = start[joints[j]];
   if (!si->isValid(start_state.get())) {
     result.status = "invalid_start";
-    result.planning_time = elapsed();
     return result;
   }
   auto goal_states = std::make_shared<ob::GoalStates>(si);
@@ -171,7 +169,6 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   if (goal_indices.empty()) {
     result.status = "invalid_goal";
-    result.planning_time = elapsed();
     return result;
   }
   setup.setStartState(start_state);
@@ -194,6 +191,7 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   auto checkedSamples = [&] { return *samples - (dynamic_domain ? dynamic_domain->droppedSamples() : 0); };
   const ob::PlannerTerminationCondition out_of_samples(
       [&] { return options.max_samples > 0 && checkedSamples() >= options.max_samples; });
+  const ob::PlannerTerminationCondition race_lost([&] { return stop(*samples); });
   auto toMatrix = [&](const og::PathGeometric& p) {
     Eigen::MatrixXd out(p.getStateCount(), m);
     for (std::size_t i = 0; i < p.getStateCount(); ++i) {
@@ -212,13 +210,15 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     validator->certifyAll(certify_all);
     setup.clear();  // the planner's trees and the paths found
     status = setup.solve(ob::plannerOrTerminationCondition(
-        ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples));
+        ob::plannerOrTerminationCondition(
+            ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples),
+        race_lost));
     if (status != ob::PlannerStatus::EXACT_SOLUTION) break;
     validator->certifyAll(true);
     og::PathGeometric path = setup.getSolutionPath();
     if (options.simplify) {
       // One bounded pass (not simplifyMax, whose repeated passes cost more than the planning).
-      SeededSimplifier simplifier(si, options.seed);
+      SeededSimplifier simplifier(si, seed);
       simplifier.reduceVertices(path);
       simplifier.shortcutPath(path);
     }
@@ -232,13 +232,13 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     status = ob::PlannerStatus::UNKNOWN;
   }
   result.samples = checkedSamples();
+  result.draws = *samples;
   // OMPL reports any early stop as a timeout (or an approximate solution): a spent budget is told apart.
   result.status = status != ob::PlannerStatus::EXACT_SOLUTION && out_of_samples() ? "sample_limit" : status.asString();
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.success = false;
     result.path.resize(0, 0);
     result.trajectory.resize(0, 0);
-    result.planning_time = elapsed();
     return result;
   }
   // Which goal: the nearest to the path's end.
@@ -249,6 +249,78 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   result.cost = trajectoryCost(result.trajectory);
   if (!result.success) result.status = "dense_check_failed";
+  return result;
+}
+
+}  // namespace
+
+RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
+                                const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
+                                const RrtConnectOptions& options) {
+  const auto clock_start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
+  const RobotModel& robot = model.robot();
+  robot.checkConfiguration(start, "start");
+  robot.checkJoints(joints, "planRrtConnect");
+  const int m = static_cast<int>(joints.size());
+  if (goals.empty()) throw InvalidInput("planRrtConnect", "goals", "no goal configuration");
+  for (const auto& goal : goals) {
+    if (goal.size() != m || !goal.allFinite()) {
+      throw InvalidInput("planRrtConnect", "goals", "each goal needs " + std::to_string(m) + " finite values");
+    }
+  }
+  checkOptions(options);
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+
+  // The race: search i, after `draws` samples drawn, ranks as draws * searches + i. A search stops
+  // once it ranks behind a success, and the answer is the success ranked first: the one that drew
+  // the fewest samples (the lowest index among equals), whatever the threads' timing. That search is
+  // never stopped, since every success ranks at or behind it. Draws, not checked samples, measure
+  // the work: a search of the variant can draw millions that its dynamic domains drop unchecked.
+  const int count = options.searches;
+  std::atomic<std::int64_t> first_success{std::numeric_limits<std::int64_t>::max()};
+  std::vector<RrtConnectResult> results(count);
+  auto run = [&](int i) {
+    const std::uint32_t seed = options.seed + static_cast<std::uint32_t>(i) * kSearchSeedStride;
+    auto stop = [&, i](std::int64_t draws) { return draws * count + i > first_success.load(); };
+    results[i] = search(model, joints, start, goals, options, seed, stop, elapsed);
+    if (results[i].success) {
+      const std::int64_t rank = results[i].draws * count + i;
+      for (std::int64_t known = first_success.load(); rank < known;) {
+        if (first_success.compare_exchange_weak(known, rank)) break;
+      }
+    }
+  };
+  std::vector<std::exception_ptr> errors(count);
+  std::vector<std::thread> threads;
+  for (int i = 1; i < count; ++i) {
+    threads.emplace_back([&, i] {
+      try {
+        run(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+        first_success = -1;  // stops every other search
+      }
+    });
+  }
+  try {
+    run(0);
+  } catch (...) {
+    errors[0] = std::current_exception();
+    first_success = -1;
+  }
+  for (auto& thread : threads) thread.join();
+  for (const auto& error : errors) {
+    if (error) std::rethrow_exception(error);
+  }
+  int best = 0;
+  for (int i = 0; i < count; ++i) {
+    if (results[i].success &&
+        (!results[best].success || results[i].draws * count + i < results[best].draws * count + best)) {
+      best = i;
+    }
+  }
+  RrtConnectResult result = std::move(results[best]);
   result.planning_time = elapsed();
   return result;
 }

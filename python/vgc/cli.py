@@ -70,7 +70,16 @@ def _solve(args) -> int:
     if request.goal is None:
         raise invalid(args.request, "goal_constraints", "the request has no joint goal")
     goal = joint_goal(scene, request.goal, args.request)
-    result = solve(scene, goal, args.solver, args.seed, args.waypoints, args.time_limit, initial=args.initial)
+    result = solve(
+        scene,
+        goal,
+        args.solver,
+        args.seed,
+        args.waypoints,
+        args.time_limit,
+        initial=args.initial,
+        rrt_searches=args.rrt_searches,
+    )
     record = result.to_json()
     if out:
         out.write_text(json.dumps(record, indent=2))
@@ -189,6 +198,9 @@ def parser() -> argparse.ArgumentParser:
     solve_command.add_argument("--time-limit", type=float, default=10.0, help="seconds")
     solve_command.add_argument(
         "--initial", choices=("straight", *RRT_SOLVERS), default="straight", help="TrajOpt's initial trajectory"
+    )
+    solve_command.add_argument(
+        "--rrt-searches", type=int, default=1, help="RRT-Connect searches raced on their own threads (repeatable)"
     )
     solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     solve_command.set_defaults(run=_solve)

@@ -48,6 +48,7 @@ class PlannerOptions:
     rrt_time_limit: float = 5.0  # RRT-Connect (baseline, initialisation): time cap per call (s), within time_limit.
     rrt_max_samples: int = 60000  # RRT-Connect's budget (1 to 1e8 samples; 1.8 s on Box Shelf here): it repeats.
     rrt_dynamic_domain: bool = True  # RRT-Connect initialisations: vgc's dynamic-domain variant (baseline: OMPL's).
+    rrt_searches: int = 1  # RRT-Connect initialisations: searches raced on their own threads; fewest draws wins.
     grasp: GraspOptions = field(default_factory=GraspOptions)  # How grasps are sampled.
     trajopt_iterations: int = 40  # SQP iterations per TrajOpt run: a run still far off by then rarely succeeds.
     trajopt_refine_after_stall: bool = False  # TrajOpt runs try denser samples also where penalties left a collision.
@@ -78,6 +79,7 @@ class PlannerOptions:
             "safety_distance": 0 <= self.safety_distance <= 1,
             "rrt_time_limit": 0 < self.rrt_time_limit <= 1e6,
             "rrt_max_samples": 1 <= self.rrt_max_samples <= 10**8,
+            "rrt_searches": 1 <= self.rrt_searches <= _core.kMaxRrtSearches,
             "trajopt_iterations": 1 <= self.trajopt_iterations <= 10**6,
             "batch": 1 <= self.batch <= 10**6,
             "workers": 1 <= self.workers <= 64,
@@ -193,7 +195,12 @@ class _Solver:
             start,
             goals,
             _rrt_options(
-                run.rrt_seed, budget, run.waypoints, self.options.rrt_max_samples, self.options.rrt_dynamic_domain
+                run.rrt_seed,
+                budget,
+                run.waypoints,
+                self.options.rrt_max_samples,
+                self.options.rrt_dynamic_domain,
+                self.options.rrt_searches,
             ),
         )
         return (resample(np.asarray(path.trajectory), run.waypoints) if path.success else None), None
@@ -234,10 +241,11 @@ def _ik_goals(
 
 
 def _rrt_options(
-    seed: int, time_limit: float, waypoints: int, max_samples: int, dynamic_domain: bool
+    seed: int, time_limit: float, waypoints: int, max_samples: int, dynamic_domain: bool, searches: int = 1
 ) -> _core.RrtConnectOptions:
     options = _core.RrtConnectOptions()
     options.seed = seed
+    options.searches = searches
     options.time_limit = max(time_limit, 1e-3)
     options.max_samples = max_samples
     options.dynamic_domain = dynamic_domain

@@ -87,6 +87,7 @@ def solve(
     time_limit: float = 10.0,
     tolerance: float = 1e-3,
     initial: str = "straight",
+    rrt_searches: int = 1,
 ) -> PlanResult:
     """Plans from the scene's start to a joint goal (group order).
 
@@ -94,7 +95,8 @@ def solve(
     "rrt_connect_dd") to start from that solver's path resampled to `waypoints` (seeded with
     `seed`). RRT-Connect here is bounded by `time_limit` alone, as `vgc solve --time-limit` asks: a
     seed repeats unless the limit cuts the search (the grasp planner bounds it by samples instead,
-    `rrt_max_samples`).
+    `rrt_max_samples`). `rrt_searches` RRT-Connect searches race on their own threads, each seeded
+    from `seed`; the one that drew the fewest samples wins, so a seed still repeats.
     """
     if solver not in SOLVERS:
         raise invalid("solve", "solver", f"unknown solver '{solver}' (one of {', '.join(SOLVERS)})")
@@ -109,6 +111,9 @@ def solve(
             raise invalid("solve", name, f"must be a positive number (at most 1e6), got {value!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise invalid("solve", "seed", "must be an integer in [0, 2**32)")
+    most = _core.kMaxRrtSearches
+    if isinstance(rrt_searches, bool) or not isinstance(rrt_searches, int) or not 1 <= rrt_searches <= most:
+        raise invalid("solve", "rrt_searches", f"must be an integer from 1 to {most}, got {rrt_searches!r}")
     try:
         goal = np.asarray(goal, dtype=float)
     except (TypeError, ValueError):
@@ -122,6 +127,7 @@ def solve(
         options = _core.RrtConnectOptions()
         options.seed, options.time_limit, options.waypoints = seed, time_limit, waypoints
         options.dynamic_domain = "rrt_connect_dd" in (solver, initial)
+        options.searches = rrt_searches
         rrt = _core.planRrtConnect(model, joints, scene.start, [goal], options)
         if solver in RRT_SOLVERS:
             message = "" if rrt.success else f"RRT-Connect: {rrt.status}"

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "support.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/rrt_connect.hpp"
@@ -71,6 +73,41 @@ TEST_P(RrtConnectPlanners, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
   EXPECT_EQ(stopped.samples, options.max_samples);
 }
 
+TEST_P(RrtConnectPlanners, ARaceReturnsTheSearchThatDrewFewestSamplesWhateverTheTiming) {
+  const auto robot = test::fetch();
+  const CollisionModel model(robot, shelfScene());
+  const auto& joints = robot->group("arm_with_torso");
+  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
+  const Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+  RrtConnectOptions options = this->options();
+  options.seed = 11;
+  options.time_limit = 60.0;  // the samples, not the clock, decide each search
+  options.max_samples = 20000;
+  // Each search alone, seeded as the header says; the fewest draws (then the lowest index) wins.
+  constexpr int kSearches = 4;
+  std::vector<RrtConnectResult> alone;
+  std::set<std::int64_t> counts;
+  int winner = -1;
+  for (int i = 0; i < kSearches; ++i) {
+    RrtConnectOptions one = options;
+    one.seed = options.seed + static_cast<std::uint32_t>(i) * 0x9E3779B9u;
+    alone.push_back(planRrtConnect(model, joints, start, {goal}, one));
+    if (!alone[i].success) continue;
+    counts.insert(alone[i].draws);
+    if (winner < 0 || alone[i].draws < alone[winner].draws) winner = i;
+  }
+  ASSERT_GE(winner, 0);
+  ASSERT_GT(counts.size(), 1u);  // the searches differ, so which one wins matters
+  options.searches = kSearches;
+  for (int repeat = 0; repeat < 3; ++repeat) {
+    const RrtConnectResult race = planRrtConnect(model, joints, start, {goal}, options);
+    ASSERT_TRUE(race.success) << race.status;
+    EXPECT_EQ(race.draws, alone[winner].draws);
+    EXPECT_EQ(race.samples, alone[winner].samples);
+    EXPECT_EQ(race.trajectory, alone[winner].trajectory);
+  }
+}
+
 TEST_P(RrtConnectPlanners, APathThroughAWallTheDiscreteChecksMissIsNotReturned) {
   // A 1 mm wall across the slider's only way: at a coarse resolution the discrete checks step
   // over it, so only the certified check of the path's edges can see that no path exists.
@@ -125,4 +162,6 @@ TEST(RrtConnect, OutOfRangeOptionsNameTheField) {
   EXPECT_EQ(rejected([](auto& o) { o.resolution = 1e-12; }), "resolution");  // 1e12 checks per motion
   EXPECT_EQ(rejected([](auto& o) { o.range = NAN; }), "range");
   EXPECT_EQ(rejected([](auto& o) { o.max_samples = -1; }), "max_samples");
+  EXPECT_EQ(rejected([](auto& o) { o.searches = 0; }), "searches");
+  EXPECT_EQ(rejected([](auto& o) { o.searches = kMaxRrtSearches + 1; }), "searches");
 }

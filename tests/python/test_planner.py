@@ -248,6 +248,7 @@ def test_bad_input_is_named():
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_fallback=-1)), "rrt_fallback"),
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=0)), "rrt_max_samples"),
         (dict(options=dataclasses.replace(PlannerOptions(), rrt_max_samples=2.5)), "rrt_max_samples"),
+        (dict(options=dataclasses.replace(PlannerOptions(), rrt_searches=0)), "rrt_searches"),
         # A bool is no number, a string no bool, and a field of the wrong type never reaches the core.
         (dict(options=dataclasses.replace(PlannerOptions(), max_iterations=True)), "max_iterations"),
         (dict(options=dataclasses.replace(PlannerOptions(), mu_max=True)), "mu_max"),

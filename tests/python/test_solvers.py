@@ -47,6 +47,29 @@ def test_same_seed_same_result(shared, solver):
     np.testing.assert_array_equal(a.trajectory, b.trajectory)
 
 
+def test_a_race_of_searches_repeats_and_returns_the_search_that_drew_fewest_samples(shared):
+    """Two searches side by side give, whatever the threads' timing, the one of the two that drew
+    fewer samples when run alone (seeded seed and seed + 0x9E3779B9)."""
+    scene, goal, _ = problem(shared, "cage_fetch", "0002")
+    joints = list(scene.robot.group(scene.group))
+
+    def run(seed, searches):
+        options = _core.RrtConnectOptions()
+        options.seed, options.searches, options.dynamic_domain = seed, searches, True
+        options.max_samples, options.time_limit = 100_000, 120.0  # the samples decide, not the clock
+        return _core.planRrtConnect(scene.collision_model, joints, scene.start, [goal], options)
+
+    alone = [run((21 + i * 0x9E3779B9) % 2**32, 1) for i in range(2)]
+    assert all(result.success for result in alone) and alone[0].draws != alone[1].draws
+    winner = alone[int(alone[1].draws < alone[0].draws)]
+    for _ in range(2):
+        race = run(21, 2)
+        assert race.success and race.draws == winner.draws
+        np.testing.assert_array_equal(race.trajectory, winner.trajectory)
+    with pytest.raises(vgc.InvalidInputError, match="rrt_searches"):
+        solve(scene, goal, "rrt_connect_dd", rrt_searches=0)
+
+
 def test_the_dynamic_domain_variant_leaves_goal_pockets_ompls_rrt_connect_does_not(shared):
     """Two bookshelf goals between shelf boards (benchmarks/README.md): within one sample budget the
     dynamic-domain variant finds certified paths out of both, and OMPL's RRTConnect of neither."""
@@ -73,25 +96,11 @@ def test_goal_in_collision_fails_fast_with_a_reason(shared):
 
 
 def test_cli_writes_the_result_contract(shared, tmp_path, capsys):
-    _, _, folder = problem(shared)
+    scene, goal, folder = problem(shared)
     out = tmp_path / "result.json"
-    code = main(
-        [
-            "solve",
-            "--scene",
-            str(folder / "scene0002.yaml"),
-            "--request",
-            str(folder / "request0002.yaml"),
-            "--solver",
-            "rrt_connect",
-            "--seed",
-            "5",
-            "--waypoints",
-            "20",
-            "--out",
-            str(out),
-        ]
-    )
+    arguments = ["solve", "--scene", str(folder / "scene0002.yaml"), "--request", str(folder / "request0002.yaml")]
+    arguments += ["--solver", "rrt_connect", "--seed", "5", "--waypoints", "20"]
+    code = main([*arguments, "--out", str(out)])
     assert code == 0
     record = json.loads(out.read_text())
     for key in (
@@ -115,6 +124,10 @@ def test_cli_writes_the_result_contract(shared, tmp_path, capsys):
     assert set(record["fixed_joints"]) == set()  # arm_with_torso moves every joint of the model
     obstacle = record["obstacles"][0]
     assert set(obstacle) == {"id", "type", "dimensions", "pose"}
+    raced = tmp_path / "raced.json"
+    assert main([*arguments, "--rrt-searches", "2", "--out", str(raced)]) == 0
+    expected = solve(scene, goal, "rrt_connect", seed=5, waypoints=20, rrt_searches=2)
+    np.testing.assert_array_equal(json.loads(raced.read_text())["trajectory"], expected.trajectory)
 
 
 def test_bad_solver_arguments(shared):

@@ -14,6 +14,8 @@ namespace vgc {
 
 /// @brief The most waypoints planRrtConnect resamples a path to.
 constexpr int kMaxRrtWaypoints = 10000;
+/// @brief The most searches planRrtConnect races.
+constexpr int kMaxRrtSearches = 64;
 
 /// @brief Options of planRrtConnect; out-of-range values throw InvalidInput naming the field.
 struct RrtConnectOptions {
@@ -25,6 +27,7 @@ struct RrtConnectOptions {
   bool simplify = true;         ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
   int waypoints = 30;           ///< Resample the path to at least this many waypoints (2 to kMaxRrtWaypoints).
   std::uint32_t seed = 0;       ///< Seeds the sampler, nearest-neighbour and simplifier generators.
+  int searches = 1;  ///< Independent searches raced on their own threads; the success with fewest draws wins.
 };
 
 /// @brief What planRrtConnect found.
@@ -35,11 +38,18 @@ struct RrtConnectResult {
   Eigen::MatrixXd trajectory;  ///< `path` resampled to `waypoints` rows (more if the path has more vertices).
   double cost = 0.0;           ///< trajectoryCost of `trajectory`.
   double planning_time = 0.0;  ///< Wall-clock time of the whole call (s).
-  std::int64_t samples = 0;    ///< Samples that cost a check (one per iteration; not the variant's dropped ones).
+  std::int64_t samples = 0;    ///< Samples that cost a check (one per iteration; not the variant's dropped ones),
+                               ///< of the search whose answer this is (search 0 when none succeeded).
+  std::int64_t draws = 0;      ///< Samples that search drew, the variant's dropped ones included.
   int goal_index = -1;         ///< Which of the goal configurations was reached.
 };
 
 /// @brief Plans from `start` (full configuration) to any of `goals` (group configurations).
+///
+/// With `options.searches` > 1, search i (seeded with seed + i * 0x9E3779B9) runs on its own thread,
+/// and a search stops once another has succeeded with fewer draws. The answer is the success with
+/// the fewest draws (the lowest index among equals): for a seed and a sample budget it repeats,
+/// whatever the threads' timing, and search 0 alone is the call with `searches` = 1.
 RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
                                 const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
                                 const RrtConnectOptions& options = {});
