@@ -214,20 +214,27 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
             ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples),
         race_lost));
     if (status != ob::PlannerStatus::EXACT_SOLUTION) break;
-    validator->certifyAll(true);
-    og::PathGeometric path = setup.getSolutionPath();
-    if (options.simplify) {
-      // One bounded pass (not simplifyMax, whose repeated passes cost more than the planning).
-      SeededSimplifier simplifier(si, seed);
-      simplifier.reduceVertices(path);
-      simplifier.shortcutPath(path);
+    const og::PathGeometric found = setup.getSolutionPath();
+    // The simplifier's shortcuts are first made on the discrete checks alone, and the answer is
+    // certified once. Only where that fails are they made again, each one certified: the seeded
+    // simplifier then repeats every other decision, so the answer is the one it would have been.
+    for (const bool certify_shortcuts : {false, true}) {
+      validator->certifyAll(certify_shortcuts);
+      og::PathGeometric path = found;
+      if (options.simplify) {
+        // One bounded pass (not simplifyMax, whose repeated passes cost more than the planning).
+        SeededSimplifier simplifier(si, seed);
+        simplifier.reduceVertices(path);
+        simplifier.shortcutPath(path);
+      }
+      result.path = toMatrix(path);
+      path.interpolate(static_cast<unsigned int>(options.waypoints));  // keeps every vertex
+      result.trajectory = toMatrix(path);
+      Eigen::MatrixXd full = start.transpose().replicate(result.trajectory.rows(), 1);
+      for (int j = 0; j < m; ++j) full.col(joints[j]) = result.trajectory.col(j);
+      result.success = checkTrajectory(model, full).valid;
+      if (result.success || !options.simplify) break;
     }
-    result.path = toMatrix(path);
-    path.interpolate(static_cast<unsigned int>(options.waypoints));  // keeps every vertex
-    result.trajectory = toMatrix(path);
-    Eigen::MatrixXd full = start.transpose().replicate(result.trajectory.rows(), 1);
-    for (int j = 0; j < m; ++j) full.col(joints[j]) = result.trajectory.col(j);
-    result.success = checkTrajectory(model, full).valid;
     if (result.success || certify_all) break;
     status = ob::PlannerStatus::UNKNOWN;
   }
