@@ -299,23 +299,23 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
     }
   };
   std::vector<std::exception_ptr> errors(count);
+  auto guarded = [&](int i) {
+    try {
+      run(i);
+    } catch (...) {
+      errors[i] = std::current_exception();
+      first_success = -1;  // stops every other search
+    }
+  };
   std::vector<std::thread> threads;
-  for (int i = 1; i < count; ++i) {
-    threads.emplace_back([&, i] {
-      try {
-        run(i);
-      } catch (...) {
-        errors[i] = std::current_exception();
-        first_success = -1;  // stops every other search
-      }
-    });
-  }
   try {
-    run(0);
-  } catch (...) {
-    errors[0] = std::current_exception();
+    for (int i = 1; i < count; ++i) threads.emplace_back(guarded, i);
+  } catch (...) {  // no thread to be had: stop the searches started, then report it
     first_success = -1;
+    for (auto& thread : threads) thread.join();
+    throw;
   }
+  guarded(0);
   for (auto& thread : threads) thread.join();
   for (const auto& error : errors) {
     if (error) std::rethrow_exception(error);

@@ -200,7 +200,10 @@ def parser() -> argparse.ArgumentParser:
         "--initial", choices=("straight", *RRT_SOLVERS), default="straight", help="TrajOpt's initial trajectory"
     )
     solve_command.add_argument(
-        "--rrt-searches", type=int, default=1, help="RRT-Connect searches raced on their own threads (repeatable)"
+        "--rrt-searches",
+        type=int,
+        default=1,
+        help="RRT-Connect searches raced on their own threads (a seed still repeats)",
     )
     solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     solve_command.set_defaults(run=_solve)
