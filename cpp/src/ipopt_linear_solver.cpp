@@ -38,6 +38,8 @@ struct Analysis {
   std::vector<int> rows, columns;  // the pattern as given (1-based)
   std::vector<int> order;          // P: the AMD order
   std::vector<int> parent, lp;     // elimination tree, L's column starts
+  std::vector<int> li;             // L's row indices, column by column
+  std::vector<int> row_p, row_i;   // each row of L: its columns, in the order LDL eliminates them
   std::vector<int> permuted_p, permuted_i, slot;
   double ops = 0.0;
   int nnzL() const { return lp[n]; }
@@ -53,6 +55,67 @@ struct Scratch {
 Scratch& scratch() {
   thread_local Scratch instance;
   return instance;
+}
+
+/// The structure of ldl_numeric's up-looking factorisation, which depends on the pattern alone:
+/// for each row k of L, the columns that row k's elimination visits (the elimination tree's reach
+/// of A's column k, in the order ldl_numeric finds them), and where each entry of L lands. The
+/// numeric factorisation then repeats only the arithmetic, which ldl_numeric interleaves with
+/// finding the pattern again each time: on the SQP's KKT systems (order 670, 5,800 entries in L,
+/// 52,000 multiply-adds) that took a sixth of its instructions.
+void recordRows(int n, Analysis& a, Scratch& work) {
+  a.li.resize(a.lp[n]);
+  a.row_p.assign(n + 1, 0);
+  a.row_i.resize(a.lp[n]);
+  work.flag.assign(n, -1);
+  work.fill.assign(n, 0);  // entries of each column so far
+  work.pattern.resize(n);
+  int entries = 0;
+  for (int k = 0; k < n; ++k) {
+    int top = n;
+    work.flag[k] = k;
+    for (int p = a.permuted_p[k]; p < a.permuted_p[k + 1]; ++p) {
+      int i = a.permuted_i[p];
+      int length = 0;
+      for (; work.flag[i] != k; i = a.parent[i]) {
+        work.pattern[length++] = i;
+        work.flag[i] = k;
+      }
+      while (length > 0) work.pattern[--top] = work.pattern[--length];
+    }
+    for (; top < n; ++top) {
+      const int i = work.pattern[top];
+      a.row_i[entries++] = i;
+      a.li[a.lp[i] + work.fill[i]++] = k;
+    }
+    a.row_p[k + 1] = entries;
+  }
+}
+
+/// ldl_numeric's arithmetic, operation for operation, on the recorded rows (x: P A P' in its
+/// columns, y: n zeros, left so). Returns the rank: n, or the row of the first zero pivot.
+int factorise(const Analysis& a, const double* x, double* lx, double* d, double* y, int* filled) {
+  const int n = a.n;
+  std::fill(filled, filled + n, 0);
+  for (int k = 0; k < n; ++k) {
+    y[k] = 0.0;
+    for (int p = a.permuted_p[k]; p < a.permuted_p[k + 1]; ++p) y[a.permuted_i[p]] += x[p];
+    d[k] = y[k];
+    y[k] = 0.0;
+    for (int t = a.row_p[k]; t < a.row_p[k + 1]; ++t) {
+      const int i = a.row_i[t];
+      const double yi = y[i];
+      y[i] = 0.0;
+      const int end = a.lp[i] + filled[i];
+      for (int p = a.lp[i]; p < end; ++p) y[a.li[p]] -= lx[p] * yi;
+      const double l_ki = yi / d[i];
+      d[k] -= l_ki * yi;
+      lx[end] = l_ki;
+      ++filled[i];
+    }
+    if (d[k] == 0.0) return k;
+  }
+  return n;
 }
 
 /// The thread's analysis of the pattern, made now unless it is the last one. Returns 0, or MA27's
@@ -107,6 +170,7 @@ int analyse(int n, int nz, const int* irn, const int* icn, Scratch& work) {
   work.flag.resize(n), work.fill.resize(n);
   ldl_symbolic(n, a.permuted_p.data(), a.permuted_i.data(), a.lp.data(), a.parent.data(), work.fill.data(),
                work.flag.data(), nullptr, nullptr);
+  recordRows(n, a, work);
   a.rows.assign(irn, irn + nz);
   a.columns.assign(icn, icn + nz);
   a.n = n;
@@ -160,13 +224,12 @@ void ma27bd(int* n_in, int* nz_in, const int* irn, const int* icn, double* a_io,
   int* const li = lp + n + 1;
   int* const perm = li + nnz_l;
   std::copy(a.lp.begin(), a.lp.end(), lp);
+  std::copy(a.li.begin(), a.li.end(), li);
   std::copy(a.order.begin(), a.order.end(), perm);
   double* const lx = a_io;
   double* const d = a_io + nnz_l;
-  work.y.resize(n), work.pattern.resize(n), work.flag.resize(n), work.fill.resize(n);
-  const int rank =
-      ldl_numeric(n, a.permuted_p.data(), a.permuted_i.data(), work.x.data(), lp, a.parent.data(), work.fill.data(), li,
-                  lx, d, work.y.data(), work.pattern.data(), work.flag.data(), nullptr, nullptr);
+  work.y.assign(n, 0.0), work.fill.resize(n);
+  const int rank = factorise(a, work.x.data(), lx, d, work.y.data(), work.fill.data());
   *maxfrt = n;  // the solve's work array W: one vector
   // A zero pivot, or one that overflowed, is a singular matrix to Ipopt, which then perturbs it.
   if (rank < n || !std::all_of(d, d + n, [](double v) { return std::isfinite(v); })) {

@@ -8,3 +8,5 @@ foreach(name robot_model kinematics inverse_kinematics collision trajectory_chec
   target_compile_definitions(test_${name} PRIVATE VGC_DATA_DIR="${VGC_DATA_DIR}" VGC_SHARED_DIR="${VGC_SHARED_DIR}")
   gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+# The linear solver's factors are checked against SuiteSparse's own LDL.
+target_include_directories(test_ipopt_linear_solver PRIVATE ${SUITESPARSE_INCLUDE_DIR})

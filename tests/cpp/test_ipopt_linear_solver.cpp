@@ -6,6 +6,10 @@
 
 #include "../../cpp/src/ipopt_linear_solver.hpp"
 
+extern "C" {
+#include <ldl.h>
+}
+
 // Ipopt's MA27 entry points (libipopt's wrappers around the routines LSL_setMA27 installs), called
 // here exactly as Ipopt's Ma27TSolverInterface calls them.
 extern "C" {
@@ -129,6 +133,46 @@ TEST(IpoptLinearSolver, SolvesQuasiDefiniteSystemsAndCountsTheirNegativeEigenval
     factorisation.factorise(scaled);
     ASSERT_EQ(factorisation.info[0], 0);
     EXPECT_LT((2.0 * matrix * factorisation.solve(variables + rows, rhs) - rhs).norm(), 1e-10 * rhs.norm());
+  }
+}
+
+TEST(IpoptLinearSolver, TheFactorsAreLdlNumericsToTheLastBit) {
+  std::mt19937_64 generator(11);
+  for (const auto& [variables, rows] : {std::pair{60, 40}, std::pair{200, 150}}) {
+    Triplets t = toTriplets(kktMatrix(variables, rows, 1e-3, generator), generator);
+    Factorisation factorisation;
+    factorisation.analyse(t);
+    factorisation.factorise(t);
+    ASSERT_EQ(factorisation.info[0], 0);
+    // SuiteSparse's own ldl_numeric on P A P' (P: the analysis's order in IKEEP), its upper triangle
+    // in compressed columns with each triplet in its own slot, in the order given.
+    const int n = t.n, nz = static_cast<int>(t.values.size());
+    std::vector<int> pinv(n);
+    for (int k = 0; k < n; ++k) pinv[factorisation.ikeep[k]] = k;
+    std::vector<int> ap(n + 1, 0), ai(nz);
+    std::vector<double> ax(nz);
+    for (int e = 0; e < nz; ++e) ++ap[std::max(pinv[t.rows[e] - 1], pinv[t.columns[e] - 1]) + 1];
+    for (int k = 0; k < n; ++k) ap[k + 1] += ap[k];
+    std::vector<int> next(ap.begin(), ap.end() - 1);
+    for (int e = 0; e < nz; ++e) {
+      const int r = pinv[t.rows[e] - 1], c = pinv[t.columns[e] - 1];
+      ai[next[std::max(r, c)]] = std::min(r, c);
+      ax[next[std::max(r, c)]++] = t.values[e];
+    }
+    std::vector<int> lp(n + 1), parent(n), lnz(n), flag(n), pattern(n);
+    ldl_symbolic(n, ap.data(), ai.data(), lp.data(), parent.data(), lnz.data(), flag.data(), nullptr, nullptr);
+    const int nnz_l = lp[n];
+    std::vector<int> li(nnz_l);
+    std::vector<double> lx(nnz_l), d(n), y(n);
+    ASSERT_EQ(ldl_numeric(n, ap.data(), ai.data(), ax.data(), lp.data(), parent.data(), lnz.data(), li.data(),
+                          lx.data(), d.data(), y.data(), pattern.data(), flag.data(), nullptr, nullptr),
+              n);
+    // The factors as vgc leaves them: IW = n, nnz(L), Lp, Li, P; A = Lx, D.
+    ASSERT_EQ(factorisation.iw[1], nnz_l);
+    const int* vgc_li = factorisation.iw.data() + 2 + n + 1;
+    EXPECT_TRUE(std::equal(li.begin(), li.end(), vgc_li));
+    EXPECT_TRUE(std::equal(lx.begin(), lx.end(), factorisation.a.begin())) << variables << " variables";
+    EXPECT_TRUE(std::equal(d.begin(), d.end(), factorisation.a.begin() + nnz_l)) << variables << " variables";
   }
 }
 
