@@ -17,6 +17,15 @@ std::vector<WorldObject> shelfScene() {
   return {shelf};
 }
 
+/// Fetch from `tuck` to `ready`, past a shelf in the way.
+struct ShelfProblem {
+  std::shared_ptr<const RobotModel> robot = test::fetch();
+  CollisionModel model{robot, shelfScene()};
+  std::vector<int> joints = robot->group("arm_with_torso");
+  Eigen::VectorXd start = robot->namedConfiguration("tuck");
+  Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+};
+
 /// Each behaviour holds for OMPL's RRTConnect (false) and vgc's dynamic-domain variant (true).
 class RrtConnectPlanners : public ::testing::TestWithParam<bool> {
  protected:
@@ -30,11 +39,8 @@ class RrtConnectPlanners : public ::testing::TestWithParam<bool> {
 }  // namespace
 
 TEST_P(RrtConnectPlanners, FindsACertifiedPathAndRepeatsWithTheSeed) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, shelfScene());
-  const auto& joints = robot->group("arm_with_torso");
-  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
-  Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+  const ShelfProblem problem;
+  const auto& [robot, model, joints, start, goal] = problem;
   RrtConnectOptions options = this->options();
   options.seed = 42;
   options.time_limit = 60.0;  // a repeat must take the same samples: the clock must not stop either search
@@ -52,11 +58,8 @@ TEST_P(RrtConnectPlanners, FindsACertifiedPathAndRepeatsWithTheSeed) {
 }
 
 TEST_P(RrtConnectPlanners, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, shelfScene());
-  const auto& joints = robot->group("arm_with_torso");
-  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
-  const Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+  const ShelfProblem problem;
+  const auto& [robot, model, joints, start, goal] = problem;
   RrtConnectOptions options = this->options();
   options.seed = 7;
   options.time_limit = 60.0;  // the sample budget, not the clock, must end the second search
@@ -74,11 +77,8 @@ TEST_P(RrtConnectPlanners, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
 }
 
 TEST_P(RrtConnectPlanners, ARaceReturnsTheSearchThatDrewFewestSamplesWhateverTheTiming) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, shelfScene());
-  const auto& joints = robot->group("arm_with_torso");
-  const Eigen::VectorXd start = robot->namedConfiguration("tuck");
-  const Eigen::VectorXd goal = test::groupOf(robot->namedConfiguration("ready"), joints);
+  const ShelfProblem problem;
+  const auto& [robot, model, joints, start, goal] = problem;
   RrtConnectOptions options = this->options();
   options.seed = 11;
   options.time_limit = 60.0;  // the samples, not the clock, decide each search
