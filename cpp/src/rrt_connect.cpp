@@ -285,14 +285,16 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   // never stopped, since every success ranks at or behind it. Draws, not checked samples, measure
   // the work: a search of the variant can draw millions that its dynamic domains drop unchecked.
   const int count = options.searches;
-  std::atomic<std::int64_t> first_success{std::numeric_limits<std::int64_t>::max()};
+  constexpr std::int64_t kNoSuccess = std::numeric_limits<std::int64_t>::max();
+  std::atomic<std::int64_t> first_success{kNoSuccess};  // the best rank of a success so far
+  auto rankOf = [count](std::int64_t draws, int i) { return draws * count + i; };
   std::vector<RrtConnectResult> results(count);
   auto run = [&](int i) {
     const std::uint32_t seed = options.seed + static_cast<std::uint32_t>(i) * kSearchSeedStride;
-    auto stop = [&, i](std::int64_t draws) { return draws * count + i > first_success.load(); };
+    auto stop = [&, i](std::int64_t draws) { return rankOf(draws, i) > first_success.load(); };
     results[i] = search(model, joints, start, goals, options, seed, stop, elapsed);
     if (results[i].success) {
-      const std::int64_t rank = results[i].draws * count + i;
+      const std::int64_t rank = rankOf(results[i].draws, i);
       for (std::int64_t known = first_success.load(); rank < known;) {
         if (first_success.compare_exchange_weak(known, rank)) break;
       }
@@ -320,14 +322,9 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   for (const auto& error : errors) {
     if (error) std::rethrow_exception(error);
   }
-  int best = 0;
-  for (int i = 0; i < count; ++i) {
-    if (results[i].success &&
-        (!results[best].success || results[i].draws * count + i < results[best].draws * count + best)) {
-      best = i;
-    }
-  }
-  RrtConnectResult result = std::move(results[best]);
+  // The best rank names its search; without a success, search 0 reports why.
+  const std::int64_t best = first_success.load();
+  RrtConnectResult result = std::move(results[best == kNoSuccess ? 0 : best % count]);
   result.planning_time = elapsed();
   return result;
 }
