@@ -144,11 +144,18 @@ def fits_type(value, kind) -> bool:
     return isinstance(value, kind)
 
 
-def check_field_types(options, source: str) -> None:
-    """Raises InvalidInputError naming the first field of the dataclass `options` whose value is not
-    of its annotated type: a bool is no number, and a string no bool."""
+def checked_fields(options, source: str):
+    """The dataclass `options` with numpy scalars made Python numbers (so that they compute and print
+    as Python's do); raises InvalidInputError naming the first field whose value is not of its
+    annotated type: a bool is no number, and a string no bool."""
+    plain = {}
     for spec in dataclasses.fields(options):
         value = getattr(options, spec.name)
         if not fits_type(value, spec.type):
             name = spec.type.__name__ if isinstance(spec.type, type) else str(spec.type)
             raise invalid(source, spec.name, f"expected {name}, got {brief(value)}")
+        if isinstance(value, np.generic):
+            plain[spec.name] = value.item()
+        elif isinstance(value, (tuple, list)):
+            plain[spec.name] = tuple(v.item() if isinstance(v, np.generic) else v for v in value)
+    return dataclasses.replace(options, **plain)

@@ -9,11 +9,13 @@ cylinder) or a disc (sphere), and
 - theta in [0, 90 deg] is the approach angle from horizontal: approach a = -(cos theta n + sin theta u),
   so theta = 0 goes straight into the face and theta = 90 deg comes from the top;
 - s is the position of the centre point along the chord of the cross-section at `depth` below its
-  outermost point in the approach direction: the centre point always lies inside the object, so the
-  pads overlap it, and the arc s can cover shrinks near the corners (it varies with theta);
+  outermost point in the approach direction (no deeper than the cross-section's centre, for objects
+  thinner than the palm allows): the centre point always lies inside the object, so the pads
+  overlap it, and the arc s can cover shrinks near the corners (it varies with theta);
 - a cuboid has three faces as seen from the robot (front, left, right; the back faces away); a
   cylinder or sphere instead has the approach azimuth alpha around its up axis, alpha = 0 facing the
-  robot, within [-alpha_range, alpha_range].
+  robot, within [-alpha_range, alpha_range]. A sphere's up axis is the base frame's z, whatever its
+  orientation; a cylinder whose axis points at the robot faces up at alpha = 0 instead.
 
 The fingers close along w = n x u, horizontal: a face is graspable only where the object's extent
 along w fits between the pads with `clearance` to spare on each side; no other grasp is sampled.
@@ -24,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from ._fields import check_field_types
+from ._fields import checked_fields
 from .errors import invalid
 from .scene import Scene, SceneObject, quaternion_from_rotation
 
@@ -81,20 +83,20 @@ class GraspOptions:
     alpha_range: float = np.pi / 2  # Round objects: largest approach azimuth either side of facing the robot.
 
     def validate(self) -> "GraspOptions":
-        """Raises InvalidInputError naming the first field of the wrong type or out of range (the
-        bounds that depend on the gripper are checked by GraspSampler)."""
-        check_field_types(self, "GraspOptions")
-        low, high = self.theta_range
+        """These options in Python numbers; raises InvalidInputError naming the first field of the
+        wrong type or out of range (the bounds that depend on the gripper are checked by GraspSampler)."""
+        options = checked_fields(self, "GraspOptions")
+        low, high = options.theta_range
         checks = {
-            "clearance": 0 <= self.clearance <= 1,
-            "depth": self.depth is None or 0 < self.depth <= 1,
+            "clearance": 0 <= options.clearance <= 1,
+            "depth": options.depth is None or 0 < options.depth <= 1,
             "theta_range": 0 <= low <= high <= np.pi / 2,
-            "alpha_range": 0 <= self.alpha_range <= np.pi,
+            "alpha_range": 0 <= options.alpha_range <= np.pi,
         }
         for name, ok in checks.items():
             if not ok:
-                raise invalid("GraspOptions", name, f"out of range: {getattr(self, name)!r}")
-        return self
+                raise invalid("GraspOptions", name, f"out of range: {getattr(options, name)!r}")
+        return options
 
 
 @dataclass(frozen=True)
@@ -147,12 +149,16 @@ class GraspSampler:
     """Samples grasps on one target object; `grasp` maps parameters to a pose, `sample` draws them."""
 
     def __init__(self, scene: Scene, target: str, gripper: Gripper, options: GraspOptions = GraspOptions()):
+        options = options.validate()
         self.scene, self.gripper, self.options = scene, gripper, options
         self.object: SceneObject = scene.object(target)
         self.target = target
-        options.validate()
         # The palm stays `clearance` off the object: the centre point is at most that deep inside.
         deepest = gripper.palm_depth - options.clearance
+        if deepest <= 0:
+            raise invalid(
+                "GraspOptions", "clearance", f"{options.clearance} m: the palm is only {gripper.palm_depth:.4f} m deep"
+            )
         self.depth = deepest if options.depth is None else options.depth
         if not 0 < self.depth <= deepest + 1e-12:
             raise invalid(
@@ -177,7 +183,7 @@ class GraspSampler:
     def s_range(self, face: str, theta: float, alpha: float = 0.0) -> tuple[float, float]:
         """Where the centre point may lie along its chord (m, 0 = the chord's middle)."""
         side = self._side(face, alpha)
-        return _chord(side, theta, self.depth, 0.5 * self.gripper.pad_height)
+        return _chord(side, theta, _depth(side, theta, self.depth), 0.5 * self.gripper.pad_height)
 
     def check(
         self, face: str, theta: float, s: float, alpha: float = 0.0, source: str = "grasp", prefix: str = ""
@@ -213,8 +219,9 @@ class GraspSampler:
         n, u = side.normal, side.up
         approach = -(np.cos(theta) * n + np.sin(theta) * u)
         along = np.sin(theta) * n - np.cos(theta) * u  # in the side plane, perpendicular to the approach
-        s = float(np.clip(s, *_chord(side, theta, self.depth, 0.5 * self.gripper.pad_height)))  # within 1e-9
-        centre = self.object.pose[:3, 3] - (_support(side, theta) - self.depth) * approach + s * along
+        depth = _depth(side, theta, self.depth)
+        s = float(np.clip(s, *_chord(side, theta, depth, 0.5 * self.gripper.pad_height)))  # within 1e-9
+        centre = self.object.pose[:3, 3] - (_support(side, theta) - depth) * approach + s * along
         pose = np.eye(4)
         closing = np.cross(n, u)
         pose[:3, :3] = np.column_stack([approach, closing, np.cross(approach, closing)])
@@ -229,7 +236,10 @@ class GraspSampler:
         return width + 2 * self.options.clearance <= self.gripper.opening
 
     def _axes(self) -> tuple[np.ndarray, int]:
-        """The object's axes (columns, base frame) and which one is up (most aligned with base z)."""
+        """The object's axes (columns, base frame) and which one is up (most aligned with base z; a
+        cylinder's own axis; a sphere's the base frame's, as its orientation means nothing)."""
+        if self.object.type == "sphere":
+            return np.eye(3), 2
         rotation = self.object.pose[:3, :3]
         return rotation, int(np.argmax(np.abs(rotation[2]))) if self.object.type == "box" else 2
 
@@ -278,7 +288,9 @@ class GraspSampler:
         toward = self._toward_robot()
         if self.object.type == "cylinder":
             toward = toward - (toward @ up_vector) * up_vector
-            toward /= np.linalg.norm(toward) if np.linalg.norm(toward) > 1e-9 else 1.0
+            if np.linalg.norm(toward) < 1e-6:  # the axis points at the robot: face up instead
+                toward = np.array([0.0, 0.0, 1.0]) - up_vector[2] * up_vector
+            toward /= np.linalg.norm(toward)
         normal = _rotate(toward, up_vector, alpha)
         radius = self._radius()
         half_height = 0.5 * self.object.dimensions[0] if self.object.type == "cylinder" else radius
@@ -296,6 +308,12 @@ def _support(side: _Side, theta: float) -> float:
     if side.round:
         return side.half_depth
     return side.half_depth * np.cos(theta) + side.half_height * np.sin(theta)
+
+
+def _depth(side: _Side, theta: float, depth: float) -> float:
+    """The centre point's depth below the outermost point: `depth`, but no deeper than the
+    cross-section's centre, so that the chord crosses an object thinner than the palm allows."""
+    return min(depth, _support(side, theta))
 
 
 def _chord(side: _Side, theta: float, depth: float, margin: float) -> tuple[float, float]:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import _core
-from ._fields import check_field_types
+from ._fields import checked_fields, fits_type
 from .errors import invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
 from .scene import Scene
@@ -64,34 +64,36 @@ class PlannerOptions:
     stop_final_runs_early: bool = True  # Ours: once nothing more can be committed, outer runs stop within mu_max.
 
     def validate(self) -> "PlannerOptions":
-        check_field_types(self, "PlannerOptions")
-        self.grasp.validate()
+        """These options in Python numbers; raises InvalidInputError naming the first field of the
+        wrong type or out of range."""
+        options = checked_fields(self, "PlannerOptions")
+        options = replace(options, grasp=options.grasp.validate())
         checks = {
-            "mu_max": 0 < self.mu_max <= 1,
-            "mu0_factor": 1 <= self.mu0_factor <= 1e6,
-            "mu_decay": 0 < self.mu_decay < 1,
-            "max_iterations": 1 <= self.max_iterations <= 10**6,
-            "waypoints": 4 <= self.waypoints <= _core.kMaxTrajOptWaypoints,
-            "commit_fraction": 0 < self.commit_fraction < 1,
-            "max_committed": 0 <= self.max_committed < 1,
-            "multi_grasps": 1 <= self.multi_grasps <= 10**6,
-            "time_limit": 0 < self.time_limit <= 1e6,
-            "safety_distance": 0 <= self.safety_distance <= 1,
-            "rrt_time_limit": 0 < self.rrt_time_limit <= 1e6,
-            "rrt_max_samples": 1 <= self.rrt_max_samples <= 10**8,
-            "rrt_searches": 1 <= self.rrt_searches <= _core.kMaxRrtSearches,
-            "trajopt_iterations": 1 <= self.trajopt_iterations <= 10**6,
-            "batch": 1 <= self.batch <= 10**6,
-            "workers": 1 <= self.workers <= 64,
-            "grasp_draws": 1 <= self.grasp_draws <= 1000,
-            "initialisation": self.initialisation in INITIALISATIONS,
-            "rrt_fallback": 0 <= self.rrt_fallback <= 10**6,
-            "refine_both": 1 <= self.refine_both <= 10**6,
+            "mu_max": 0 < options.mu_max <= 1,
+            "mu0_factor": 1 <= options.mu0_factor <= 1e6,
+            "mu_decay": 0 < options.mu_decay < 1,
+            "max_iterations": 1 <= options.max_iterations <= 10**6,
+            "waypoints": 4 <= options.waypoints <= _core.kMaxTrajOptWaypoints,
+            "commit_fraction": 0 < options.commit_fraction < 1,
+            "max_committed": 0 <= options.max_committed < 1,
+            "multi_grasps": 1 <= options.multi_grasps <= 10**6,
+            "time_limit": 0 < options.time_limit <= 1e6,
+            "safety_distance": 0 <= options.safety_distance <= 1,
+            "rrt_time_limit": 0 < options.rrt_time_limit <= 1e6,
+            "rrt_max_samples": 1 <= options.rrt_max_samples <= 10**8,
+            "rrt_searches": 1 <= options.rrt_searches <= _core.kMaxRrtSearches,
+            "trajopt_iterations": 1 <= options.trajopt_iterations <= 10**6,
+            "batch": 1 <= options.batch <= 10**6,
+            "workers": 1 <= options.workers <= 64,
+            "grasp_draws": 1 <= options.grasp_draws <= 1000,
+            "initialisation": options.initialisation in INITIALISATIONS,
+            "rrt_fallback": 0 <= options.rrt_fallback <= 10**6,
+            "refine_both": 1 <= options.refine_both <= 10**6,
         }
         for name, ok in checks.items():
             if not ok:
-                raise invalid("PlannerOptions", name, f"out of range: {getattr(self, name)!r}")
-        return self
+                raise invalid("PlannerOptions", name, f"out of range: {getattr(options, name)!r}")
+        return options
 
 
 @dataclass(frozen=True)
@@ -439,8 +441,9 @@ def plan(
     options = (options or PlannerOptions()).validate()
     if method not in METHODS:
         raise invalid("plan", "method", f"unknown method '{method}' (one of {', '.join(METHODS)})")
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+    if not fits_type(seed, int) or not 0 <= seed < 2**32:
         raise invalid("plan", "seed", "must be an integer in [0, 2**32)")
+    seed = int(seed)
     target = scene.target if target is None else target
     if target is None:
         raise invalid(scene.source or scene.name, "target", "the scene names no target; pass one")

@@ -102,22 +102,26 @@ def solve(
         raise invalid("solve", "solver", f"unknown solver '{solver}' (one of {', '.join(SOLVERS)})")
     if initial not in ("straight", *RRT_SOLVERS):
         raise invalid("solve", "initial", f"unknown initial trajectory '{initial}'")
-    if isinstance(waypoints, bool) or not isinstance(waypoints, int) or waypoints < 3:
+    if not fits_type(waypoints, int) or waypoints < 3:
         raise invalid("solve", "waypoints", "must be an integer of at least 3")
     if not isinstance(scene, Scene):
         raise invalid("solve", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
     for name, value in (("time_limit", time_limit), ("tolerance", tolerance)):
         if not is_number(value) or not 0 < value <= 1e6:
             raise invalid("solve", name, f"must be a positive number (at most 1e6), got {value!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+    if not fits_type(seed, int) or not 0 <= seed < 2**32:
         raise invalid("solve", "seed", "must be an integer in [0, 2**32)")
     most = _core.kMaxRrtSearches
-    if isinstance(rrt_searches, bool) or not isinstance(rrt_searches, int) or not 1 <= rrt_searches <= most:
+    if not fits_type(rrt_searches, int) or not 1 <= rrt_searches <= most:
         raise invalid("solve", "rrt_searches", f"must be an integer from 1 to {most}, got {rrt_searches!r}")
+    waypoints, seed, rrt_searches = int(waypoints), int(seed), int(rrt_searches)
     try:
-        goal = np.asarray(goal, dtype=float)
-    except (TypeError, ValueError):
+        goal = np.asarray(goal)
+    except (TypeError, ValueError):  # ragged
         raise invalid("solve", "goal", "must be numbers, one per group joint") from None
+    if goal.dtype.kind not in "iuf":  # complex, bool, text or objects
+        raise invalid("solve", "goal", f"must be real numbers, one per group joint, got dtype {goal.dtype}")
+    goal = goal.astype(float)
     if goal.shape != (len(scene.joint_names),):
         raise invalid("solve", "goal", f"expected {len(scene.joint_names)} values, got shape {goal.shape}")
     joints = list(scene.robot.group(scene.group))

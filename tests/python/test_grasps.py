@@ -63,6 +63,21 @@ def test_gripper_is_measured_conservatively_from_the_reference_meshes(shared, fe
     assert palm_depth - 0.003 <= gripper.palm_depth <= palm_depth
 
 
+def assert_straddles(fetch, sampler, grasp):
+    """The grasp's frame is a rotation, its centre point lies inside the object (so the pads overlap
+    it), and pads and palm keep the sampler's clearance from it."""
+    obj = sampler.object
+    pose = grasp.pose
+    np.testing.assert_allclose(pose[:3, :3].T @ pose[:3, :3], np.eye(3), atol=1e-12)
+    assert np.linalg.det(pose[:3, :3]) == pytest.approx(1.0)
+    assert inside(obj, pose[:3, 3]), grasp.parameters
+    body = _core.Primitive(obj.shape(), obj.pose)
+    for name, primitives in gripper_primitives(fetch, pose).items():
+        for primitive in primitives:
+            distance = _core.primitiveSignedDistance(primitive, body)[0]
+            assert distance >= sampler.options.clearance - 1e-6, (name, grasp.parameters, distance)
+
+
 @pytest.mark.parametrize(
     "kind, dimensions, yaw",
     [
@@ -71,30 +86,45 @@ def test_gripper_is_measured_conservatively_from_the_reference_meshes(shared, fe
         ("cylinder", (0.12, 0.03), 0.0),
         ("sphere", (0.035,), 0.0),
         ("box", (0.25, 0.08, 0.25), -1.2),
+        ("box", (0.02, 0.02, 0.02), 0.3),  # thinner than the palm allows the centre point to go deep
+        ("sphere", (0.012,), 0.0),
     ],
 )
 def test_sampled_grasps_straddle_the_object_without_touching_it(fetch, gripper, kind, dimensions, yaw):
     scene = scene_with(fetch, kind, dimensions, yaw=yaw)
     sampler = GraspSampler(scene, "target", gripper)
-    obj = scene.object("target")
-    body = _core.Primitive(obj.shape(), obj.pose)
     rng = np.random.default_rng(1)
     up = np.array([0.0, 0.0, 1.0])
     for _ in range(200):
         grasp = sampler.sample(rng)
-        pose = grasp.pose
-        np.testing.assert_allclose(pose[:3, :3].T @ pose[:3, :3], np.eye(3), atol=1e-12)
-        assert np.linalg.det(pose[:3, :3]) == pytest.approx(1.0)
-        # The centre point between the pads lies inside the object, so the pads overlap it.
-        assert inside(obj, pose[:3, 3]), grasp.parameters
+        assert_straddles(fetch, sampler, grasp)
         # The approach (gripper x) descends at theta from horizontal; the fingers close horizontally.
-        assert np.arcsin(np.clip(-pose[:3, 0] @ up, -1, 1)) == pytest.approx(grasp.theta, abs=1e-9)
-        assert abs(pose[:3, 1] @ up) < 1e-9
-        # Pads and palm keep the sampler's clearance from the object.
-        for name, primitives in gripper_primitives(fetch, pose).items():
-            for primitive in primitives:
-                distance = _core.primitiveSignedDistance(primitive, body)[0]
-                assert distance >= sampler.options.clearance - 1e-6, (name, grasp.parameters, distance)
+        assert np.arcsin(np.clip(-grasp.pose[:3, 0] @ up, -1, 1)) == pytest.approx(grasp.theta, abs=1e-9)
+        assert abs(grasp.pose[:3, 1] @ up) < 1e-9
+
+
+@pytest.mark.parametrize(
+    "kind, dimensions, quaternion",
+    [
+        ("sphere", (0.035,), (0.5, 0.5, 0.5, 0.5)),  # a sphere's orientation changes nothing
+        ("cylinder", (0.12, 0.03), (0.0, np.sqrt(0.5), 0.0, np.sqrt(0.5))),  # lying, axis pointing at the robot
+        ("cylinder", (0.12, 0.03), (np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5))),  # lying across the robot's view
+        ("cylinder", (0.12, 0.03), (0.2, 0.3, 0.1, np.sqrt(0.86))),  # tilted
+        ("box", (0.15, 0.06, 0.15), (0.2, 0.3, 0.1, np.sqrt(0.86))),
+    ],
+)
+def test_turned_objects_are_straddled_too(fetch, gripper, kind, dimensions, quaternion):
+    target = SceneObject("target", kind, dimensions, np.array([0.8, 0.0, 0.8]), np.asarray(quaternion))
+    scene = Scene("test", fetch, "fetch", fetch.namedConfiguration("tuck"), "arm_with_torso", [target], "target")
+    sampler = GraspSampler(scene, "target", gripper)
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        assert_straddles(fetch, sampler, sampler.sample(rng))
+    if kind == "sphere":  # the same grasps as the unturned sphere's
+        upright = SceneObject("target", kind, dimensions, target.position, np.array([0.0, 0.0, 0.0, 1.0]))
+        plain = Scene("test", fetch, "fetch", scene.start, "arm_with_torso", [upright], "target")
+        expected = GraspSampler(plain, "target", gripper).grasp("round", 0.4, 0.0, 0.3).pose
+        np.testing.assert_allclose(sampler.grasp("round", 0.4, 0.0, 0.3).pose, expected)
 
 
 def test_faces_are_seen_from_the_robot_and_wide_ones_are_never_sampled(fetch, gripper):
@@ -166,3 +196,7 @@ def test_bad_grasp_parameters_are_named(fetch, gripper):
     with pytest.raises(vgc.InvalidInputError) as error:
         GraspSampler(scene_with(fetch, "box", (0.06, 0.06, 0.06)), "missing", gripper)
     assert error.value.field == "target"
+    # A clearance the palm's depth cannot leave is blamed on the clearance.
+    with pytest.raises(vgc.InvalidInputError) as error:
+        GraspSampler(scene_with(fetch, "box", (0.06, 0.06, 0.06)), "target", gripper, GraspOptions(clearance=0.9))
+    assert error.value.field == "clearance"

@@ -16,6 +16,7 @@ from vgc import _core
 from vgc.grasps import GraspOptions, GraspSampler, scene_gripper
 from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, _PriorityPool, collision_free_ik, plan, planner_options
 from vgc.recording import Recording
+from vgc.scene import SceneObject
 
 SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
 
@@ -228,6 +229,38 @@ def test_a_start_in_collision_fails_at_once():
     assert "collision" in result.message and result.planning_time_s < 0.5
 
 
+@pytest.mark.parametrize(
+    "kind, dimensions, quaternion",
+    [
+        ("cylinder", (0.12, 0.03), (0.0, np.sqrt(0.5), 0.0, np.sqrt(0.5))),  # lying, its axis at the robot
+        ("sphere", (0.03,), (0.5, 0.5, 0.5, 0.5)),  # turned, which changes nothing
+        ("box", (0.02, 0.02, 0.02), (0.0, 0.0, 0.0, 1.0)),  # thinner than the palm's depth
+    ],
+)
+def test_turned_and_small_targets_are_grasped(shared, kind, dimensions, quaternion):
+    # Held 8 cm above the table: a pad is taller than the 2 cm cube, and could not reach round it there.
+    scene = vgc.load_scene("cylinder_2")
+    table = scene.object("table")
+    top = table.position[2] + table.dimensions[2] / 2
+    target = SceneObject("target", kind, dimensions, np.array([0.7, 0.0, top + 0.08]), np.asarray(quaternion))
+    scene = dataclasses.replace(scene, objects=[table, target], target="target", fixed_grasp=None)
+    result = plan(scene, method="ours", seed=0, options=planner_options(workers=1))
+    assert result.success, result.message
+    assert_valid(result, shared)
+    # The centre point between the pads ends inside the target.
+    final = np.asarray(result.trajectory)[-1]
+    full = scene.start.copy()
+    full[list(scene.robot.group(scene.group))] = final
+    centre = _core.linkPose(scene.robot, full, scene.robot.linkIndex("gripper_link"))[:3, 3]
+    local = target.pose[:3, :3].T @ (centre - target.position)
+    if kind == "box":
+        assert np.all(np.abs(local) < np.asarray(dimensions) / 2)
+    elif kind == "sphere":
+        assert np.linalg.norm(local) < dimensions[0]
+    else:
+        assert np.linalg.norm(local[:2]) < dimensions[1] and abs(local[2]) < dimensions[0] / 2
+
+
 def grasp_options(**changes) -> PlannerOptions:
     """PlannerOptions with GraspOptions fields changed, not validated (plan validates)."""
     defaults = PlannerOptions()
@@ -282,6 +315,17 @@ def test_bad_input_is_named():
     with pytest.raises(vgc.InvalidInputError) as error:
         plan(scene, target=other, method="fixed_goal")  # the scene's grasp is of another object
     assert error.value.field == "target" and other in str(error.value)
+
+
+def test_numpy_numbers_in_options_become_python_numbers():
+    # A float32 time limit would count the deadline in 128 s steps, and no JSON takes numpy numbers.
+    options = planner_options(
+        time_limit=np.float32(2.5), waypoints=np.int64(20), grasp={"clearance": np.float64(0.005)}
+    )
+    assert type(options.time_limit) is float and options.time_limit == 2.5
+    assert type(options.waypoints) is int and type(options.grasp.clearance) is float
+    options = planner_options(grasp={"theta_range": (np.float32(0.25), np.float64(1.0))})
+    assert [type(v) for v in options.grasp.theta_range] == [float, float]
 
 
 def test_rrt_connect_initialisation_gives_valid_seeded_plans(shared):

@@ -140,6 +140,14 @@ def test_bad_solver_arguments(shared):
         solve(scene, goal, waypoints=2)
     with pytest.raises(vgc.InvalidInputError, match="goal"):
         joint_goal(scene, {"torso_lift_joint": 0.1})
+    # A complex goal is refused, not cut to its real part.
+    with pytest.raises(vgc.InvalidInputError, match="real numbers"):
+        solve(scene, goal + 1j)
+    with pytest.raises(vgc.InvalidInputError, match="goal"):
+        solve(scene, ["a"] * len(goal))
+    # numpy integers count as integers.
+    result = solve(scene, goal, "rrt_connect", seed=np.int64(3), waypoints=np.int64(12), time_limit=np.float32(5.0))
+    assert result.success and result.seed == 3 and type(result.seed) is int and len(result.trajectory) >= 12
 
 
 def test_a_goal_in_collision_fails_before_any_waypoint(shared):
