@@ -106,6 +106,10 @@ class Scene:
         for obj in self.objects:
             if obj.id == object_id:
                 return obj
+        parts = [obj.id for obj in self.objects if obj.id.startswith(f"{object_id}/")]
+        if parts:  # a MoveIt object of several primitives
+            problem = f"'{object_id}' has {len(parts)} primitives, loaded as {', '.join(parts)}: name one of them"
+            raise invalid(self.source or self.name, "target", problem)
         raise invalid(self.source or self.name, "target", f"unknown object '{object_id}'")
 
     @property

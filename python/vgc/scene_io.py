@@ -109,6 +109,9 @@ def apply_request(scene: Scene, request: PlanRequest) -> Scene:
     return replace(scene, start=start, group=group)
 
 
+CONSTRAINT_KINDS = ("joint_constraints", "position_constraints", "orientation_constraints", "visibility_constraints")
+
+
 def load_request(path, robot: RobotModel) -> PlanRequest:
     """A MoveIt MotionPlanRequest YAML: start_state.joint_state, goal_constraints[0].joint_constraints, group_name."""
     as_path(path, "load_request", "path")
@@ -122,6 +125,14 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
         raise fields.error("document", f"not a MotionPlanRequest (start_state, goal_constraints, group_name): {found}")
     start: dict[str, float] = {}
     start_state = fields.get(data, "start_state", "", default={}, kind=dict)
+    _refuse_attached(start_state, fields, "start_state")
+    path_constraints = fields.get(data, "path_constraints", "", default={}, kind=dict)
+    for kind in CONSTRAINT_KINDS:
+        if path_constraints.get(kind):
+            raise fields.error(f"path_constraints.{kind}", "path constraints are not supported")
+    trajectory_constraints = fields.get(data, "trajectory_constraints", "", default={}, kind=dict)
+    if trajectory_constraints.get("constraints"):
+        raise fields.error("trajectory_constraints.constraints", "trajectory constraints are not supported")
     joint_state = fields.get(start_state, "joint_state", "start_state", default={}, kind=dict)
     if joint_state:
         start = _joint_state(joint_state, fields, "start_state.joint_state")
@@ -131,7 +142,7 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
         raise fields.error("goal_constraints", f"{len(constraints)} goal constraint sets; vgc plans to exactly one")
     if constraints:
         first = fields.mapping(constraints[0], "goal_constraints[0]")
-        for kind in ("position_constraints", "orientation_constraints", "visibility_constraints"):
+        for kind in CONSTRAINT_KINDS[1:]:
             if first.get(kind):
                 raise fields.error(f"goal_constraints[0].{kind}", "not supported: a goal is joint constraints")
         joints = fields.get(first, "joint_constraints", "goal_constraints[0]", default=[], kind=list)
@@ -143,6 +154,9 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
             if name in goal:
                 raise invalid(path, f"{field}.joint_name", f"duplicate joint '{name}'")
             goal[name] = fields.joint_value(fields.get(constraint, "position", field), f"{field}.position")
+            for key in ("tolerance_above", "tolerance_below"):  # the goal is met exactly, within them
+                if key in constraint and fields.number(constraint[key], f"{field}.{key}") < 0:
+                    raise fields.error(f"{field}.{key}", f"must not be negative, got {constraint[key]}")
             if not robot.knowsJoint(name):
                 raise invalid(path, f"{field}.joint_name", f"unknown joint '{name}'")
         goal = goal or None
@@ -191,10 +205,23 @@ def joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fiel
 
 
 def _read_pose(data: dict, fields: Fields, field: str, orientation_key: str) -> tuple[np.ndarray, np.ndarray]:
+    """A pose's position and orientation, each a list or (as ROS messages are written) a mapping
+    of x, y, z (and w)."""
     pose = fields.mapping(data, field)
-    position = fields.position(fields.get(pose, "position", field), f"{field}.position")
-    quaternion = fields.quaternion(fields.get(pose, orientation_key, field), f"{field}.{orientation_key}")
-    return position, quaternion
+    position = fields.get(pose, "position", field)
+    orientation = fields.get(pose, orientation_key, field)
+    position = fields.position(_components(position, "xyz", fields, f"{field}.position"), f"{field}.position")
+    orientation_field = f"{field}.{orientation_key}"
+    return position, fields.quaternion(_components(orientation, "xyzw", fields, orientation_field), orientation_field)
+
+
+def _components(value, keys: str, fields: Fields, field: str):
+    """`value` as given, or a mapping of exactly `keys` as a list in that order."""
+    if not isinstance(value, dict):
+        return value
+    if set(value) != set(keys):
+        raise fields.error(field, f"expected the keys {', '.join(keys)}, got {brief(sorted(map(str, value)))}")
+    return [value[key] for key in keys]
 
 
 def _make_object(object_id, kind, dimensions, position, quaternion, base_from_frame, fields, field) -> SceneObject:
@@ -215,7 +242,21 @@ def _unique(objects: list[SceneObject], fields: Fields, field: str) -> list[Scen
     return objects
 
 
+VGC_SCENE_KEYS = ("vgc_scene", "name", "robot", "group", "base_pose", "start", "target", "fixed_grasp", "objects")
+VGC_OBJECT_KEYS = ("id", "type", "dimensions", "pose")
+VGC_POSE_KEYS = ("position", "quaternion_xyzw")
+
+
+def _known_keys(entry: dict, known: tuple[str, ...], fields: Fields, field: str) -> None:
+    """A misspelt key would otherwise be ignored (and its value with it)."""
+    for key in entry:
+        if key not in known:
+            name = f"{field}.{key}" if field else str(key)
+            raise fields.error(name, f"unknown key (one of {', '.join(known)})")
+
+
 def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
+    _known_keys(data, VGC_SCENE_KEYS, fields, "")
     version = data["vgc_scene"]
     if type(version) is not int or version != FORMAT_VERSION:
         raise fields.error(
@@ -226,11 +267,13 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         robot_name, robot = robot_entry, robot_by_name(robot_entry, str(path))
     else:
         robot_entry = fields.mapping(robot_entry, "robot")
+        _known_keys(robot_entry, ("urdf", "srdf"), fields, "robot")
         urdf = path.parent / fields.get(robot_entry, "urdf", "robot", kind=str)
         srdf = fields.get(robot_entry, "srdf", "robot", default=None, kind=str)
         robot_name, robot = urdf.stem, load_robot(urdf, None if srdf is None else path.parent / srdf)
     world_from_base = np.eye(4)
     if "base_pose" in data:
+        _known_keys(fields.mapping(data["base_pose"], "base_pose"), VGC_POSE_KEYS, fields, "base_pose")
         position, quaternion = _read_pose(data["base_pose"], fields, "base_pose", "quaternion_xyzw")
         world_from_base = pose_matrix(position, quaternion)
     base_from_world = np.linalg.inv(world_from_base)
@@ -238,8 +281,11 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
     for i, entry in enumerate(fields.get(data, "objects", "", default=[], kind=list)):
         field = f"objects[{i}]"
         entry = fields.mapping(entry, field)
+        _known_keys(entry, VGC_OBJECT_KEYS, fields, field)
         object_id = str(fields.get(entry, "id", field, kind=str))
-        position, quaternion = _read_pose(fields.get(entry, "pose", field), fields, f"{field}.pose", "quaternion_xyzw")
+        pose = fields.get(entry, "pose", field, kind=dict)
+        _known_keys(pose, VGC_POSE_KEYS, fields, f"{field}.pose")
+        position, quaternion = _read_pose(pose, fields, f"{field}.pose", "quaternion_xyzw")
         kind = fields.get(entry, "type", field, kind=str)
         dimensions = fields.get(entry, "dimensions", field)
         objects.append(_make_object(object_id, kind, dimensions, position, quaternion, base_from_world, fields, field))
@@ -305,6 +351,26 @@ def _read_fixed_grasp(entry: dict, fields: Fields) -> dict:
     return grasp
 
 
+SOLID_PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}  # shape_msgs/SolidPrimitive
+
+
+def _primitive_type(value, fields: Fields, field: str) -> str:
+    """A SolidPrimitive's type, by name (any case) or by its number in shape_msgs."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value not in SOLID_PRIMITIVE_TYPES:
+            raise fields.error(field, f"unknown SolidPrimitive type {value} (1 box, 2 sphere, 3 cylinder)")
+        return SOLID_PRIMITIVE_TYPES[value]
+    if not isinstance(value, str) or not value:
+        raise fields.error(field, f"expected a type name or SolidPrimitive number, got {brief(value)}")
+    return value.lower()
+
+
+def _refuse_attached(robot_state: dict, fields: Fields, field: str) -> None:
+    """Objects attached to the robot would move with it: vgc plans without them, so it refuses them."""
+    if robot_state.get("attached_collision_objects"):
+        raise fields.error(f"{field}.attached_collision_objects", "attached objects are not supported")
+
+
 def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
     robot_name = fields.get(data, "robot_model_name", "", default="fetch", kind=str)
     robot = robot_by_name(robot_name, str(path))
@@ -312,7 +378,13 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
     if data.get("is_diff"):
         raise fields.error("is_diff", "a scene diff is not supported: give the whole PlanningScene")
     world = fields.get(data, "world", "", default={}, kind=dict)
+    octree = fields.get(fields.get(world, "octomap", "world", default={}, kind=dict), "octomap", "world.octomap", {})
+    if isinstance(octree, dict) and octree.get("data"):
+        raise fields.error("world.octomap", "an octomap is not supported: give the obstacles as primitives")
+    robot_state = fields.get(data, "robot_state", "", default={}, kind=dict)
+    _refuse_attached(robot_state, fields, "robot_state")
     objects = []
+    entries: dict[str, str] = {}  # loaded object id -> the entry's field
     for i, entry in enumerate(fields.get(world, "collision_objects", "world", default=[], kind=list)):
         field = f"world.collision_objects[{i}]"
         entry = fields.mapping(entry, field)
@@ -321,8 +393,9 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
         frame = fields.text(header.get("frame_id"), f"{field}.header.frame_id") or root
         if frame not in (root, "/" + root):
             raise fields.error(f"{field}.header.frame_id", f"unknown frame '{frame}' (objects must be in '{root}')")
-        if entry.get("meshes") or entry.get("planes"):
-            raise fields.error(f"{field}.meshes", "only primitive objects are supported")
+        for key in ("meshes", "planes"):
+            if entry.get(key):
+                raise fields.error(f"{field}.{key}", "only primitive objects are supported")
         # A whole scene lists what is there: removing or moving an object is for a scene diff.
         if entry.get("operation", 0) != 0:
             raise fields.error(f"{field}.operation", f"only ADD (0) is supported, got {brief(entry['operation'])}")
@@ -330,20 +403,23 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
         if "pose" in entry:
             object_frame = pose_matrix(*_read_pose(entry["pose"], fields, f"{field}.pose", "orientation"))
         primitives = fields.get(entry, "primitives", field, kind=list)
+        if not primitives:
+            raise fields.error(f"{field}.primitives", "an object needs at least one primitive")
         poses = fields.get(entry, "primitive_poses", field, kind=list)
         if len(primitives) != len(poses):
             raise fields.error(f"{field}.primitive_poses", f"{len(poses)} poses for {len(primitives)} primitives")
         for j, (primitive, pose) in enumerate(zip(primitives, poses, strict=True)):
             pfield = f"{field}.primitives[{j}]"
             primitive = fields.mapping(primitive, pfield)
-            kind = str(fields.get(primitive, "type", pfield, kind=str)).lower()
+            kind = _primitive_type(fields.get(primitive, "type", pfield), fields, f"{pfield}.type")
             position, quaternion = _read_pose(pose, fields, f"{field}.primitive_poses[{j}]", "orientation")
             name = object_id if len(primitives) == 1 else f"{object_id}/{j}"
+            if name in entries:
+                raise fields.error(f"{field}.id", f"duplicate object id '{name}' (as in {entries[name]})")
+            entries[name] = field
             dimensions = fields.get(primitive, "dimensions", pfield)
             objects.append(_make_object(name, kind, dimensions, position, quaternion, object_frame, fields, pfield))
-    _unique(objects, fields, "world.collision_objects")
     start = robot.defaultConfiguration()
-    robot_state = fields.get(data, "robot_state", "", default={}, kind=dict)
     joint_state = fields.get(robot_state, "joint_state", "robot_state", default={}, kind=dict)
     if joint_state:
         values = _joint_state(joint_state, fields, "robot_state.joint_state")

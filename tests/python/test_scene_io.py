@@ -89,6 +89,10 @@ BAD_SCENES = [
     (lambda d: d.update(robot="pr2"), "robot"),
     (lambda d: d.update(group="legs"), "group"),
     (lambda d: d.update(vgc_scene=7), "vgc_scene"),
+    # A misspelt key would be ignored, with its value.
+    (lambda d: d.update(base_pos={"position": [1, 0, 0], "quaternion_xyzw": [0, 0, 0, 1]}), "base_pos"),
+    (lambda d: d["objects"][0].update(colour="red"), "objects[0].colour"),
+    (lambda d: d["objects"][0]["pose"].update(orientation=[0, 0, 0, 1]), "objects[0].pose.orientation"),
     *[
         (lambda d, grasp=grasp: with_fixed_grasp(d, grasp), f"fixed_grasp.{field}" if field else "fixed_grasp")
         for grasp, field in [
@@ -158,6 +162,33 @@ def test_bad_request_names_the_field(tmp_path, fetch):
     with pytest.raises(vgc.InvalidInputError) as caught:
         load_request(write(tmp_path, request, "request.yaml"), fetch)
     assert caught.value.field == "goal_constraints[0].joint_constraints[0].position"
+    # Constraints and attached objects vgc would not honour are refused.
+    goal = {"joint_name": "torso_lift_joint", "position": 0.1}
+    held = {"link_name": "gripper_link", "object": {"id": "held"}}
+    for request, field in (
+        (
+            {"goal_constraints": [{"joint_constraints": [{**goal, "tolerance_above": -1.0}]}]},
+            "goal_constraints[0].joint_constraints[0].tolerance_above",
+        ),
+        (
+            {"goal_constraints": [], "path_constraints": {"joint_constraints": [goal]}},
+            "path_constraints.joint_constraints",
+        ),
+        (
+            {"goal_constraints": [], "trajectory_constraints": {"constraints": [{"joint_constraints": [goal]}]}},
+            "trajectory_constraints.constraints",
+        ),
+        ({"start_state": {"attached_collision_objects": [held]}}, "start_state.attached_collision_objects"),
+    ):
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            load_request(write(tmp_path, request, "request.yaml"), fetch)
+        assert caught.value.field == field
+    empty = {
+        "goal_constraints": [{"joint_constraints": [goal]}],
+        "path_constraints": {},
+        "start_state": {"attached_collision_objects": []},
+    }
+    assert load_request(write(tmp_path, empty, "request.yaml"), fetch).goal == {"torso_lift_joint": 0.1}
     for document in ({"vgc_scene": 1, "objects": []}, {"planner_id": "RRTConnect"}):  # a scene; nothing it reads
         with pytest.raises(vgc.InvalidInputError) as caught:
             load_request(write(tmp_path, document, "request.yaml"), fetch)
@@ -184,13 +215,62 @@ def test_bad_planning_scene_names_the_field(tmp_path):
     obstacle = scene["world"]["collision_objects"][0]
     obstacle["header"]["frame_id"] = "base_link"
     assert vgc.load_scene(write(tmp_path, scene)).objects[0].id == "a"
+
+    # What vgc cannot plan with is refused, not dropped: attached objects, octomaps, planes, meshes.
+    def world(*entries):
+        return {"world": {"collision_objects": list(entries)}}
+
+    held = {"link_name": "gripper_link", "object": obstacle}
+    octomap = {"octomap": {"binary": True, "id": "OcTree", "resolution": 0.02, "data": [1, 2, 3]}}
+    twice = {**obstacle, "primitives": obstacle["primitives"] * 2, "primitive_poses": obstacle["primitive_poses"] * 2}
+    first = "world.collision_objects[0]"
     for document, field in (
-        ({"world": {"collision_objects": [{**obstacle, "operation": 1}]}}, "world.collision_objects[0].operation"),
+        (world({**obstacle, "operation": 1}), f"{first}.operation"),
         ({**scene, "is_diff": True}, "is_diff"),
+        ({**scene, "robot_state": {"attached_collision_objects": [held]}}, "robot_state.attached_collision_objects"),
+        ({"world": {**scene["world"], "octomap": octomap}}, "world.octomap"),
+        (world({**obstacle, "planes": [{"coef": [0, 0, 1, 0]}]}), f"{first}.planes"),
+        (world({**obstacle, "meshes": [{"vertices": []}]}), f"{first}.meshes"),
+        (world({**obstacle, "primitives": [], "primitive_poses": []}), f"{first}.primitives"),
+        (world(obstacle, twice, obstacle), "world.collision_objects[2].id"),  # the entry's index, not the object's
     ):
         with pytest.raises(vgc.InvalidInputError) as caught:
             vgc.load_scene(write(tmp_path, document))
         assert caught.value.field == field
+
+
+def test_planning_scenes_as_ros_writes_them(tmp_path):
+    # Poses as mappings of x, y, z (, w), and primitive types by their shape_msgs numbers.
+    entry = {
+        "id": "can",
+        "header": {"frame_id": "base_link"},
+        "primitives": [{"type": 3, "dimensions": [0.12, 0.03]}],
+        "primitive_poses": [
+            {"position": {"x": 0.7, "y": 0.1, "z": 0.8}, "orientation": {"x": 0, "y": 0, "z": 0.6, "w": 0.8}}
+        ],
+    }
+    can = vgc.load_scene(write(tmp_path, {"world": {"collision_objects": [entry]}})).object("can")
+    assert can.type == "cylinder" and can.dimensions == (0.12, 0.03)
+    np.testing.assert_allclose(can.position, [0.7, 0.1, 0.8])
+    np.testing.assert_allclose(can.quaternion_xyzw, [0, 0, 0.6, 0.8])
+    for change, field in (
+        ({"type": 4}, "world.collision_objects[0].primitives[0].type"),  # a cone
+        ({"type": 9}, "world.collision_objects[0].primitives[0].type"),
+    ):
+        document = {"world": {"collision_objects": [{**entry, "primitives": [{**entry["primitives"][0], **change}]}]}}
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            vgc.load_scene(write(tmp_path, document))
+        assert caught.value.field == field
+    entry["primitive_poses"][0]["position"] = {"x": 0.7, "y": 0.1}
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_scene(write(tmp_path, {"world": {"collision_objects": [entry]}}))
+    assert caught.value.field == "world.collision_objects[0].primitive_poses[0].position"
+    # An object of two primitives is two objects; naming the whole says so.
+    entry["primitive_poses"] = [{"position": [0.7, 0.1, 0.8], "orientation": [0, 0, 0, 1]}] * 2
+    entry["primitives"] = [{"type": "box", "dimensions": [0.05, 0.05, 0.05]}] * 2
+    scene = vgc.load_scene(write(tmp_path, {"world": {"collision_objects": [entry]}}))
+    with pytest.raises(vgc.InvalidInputError, match="can/0, can/1"):
+        scene.object("can")
 
 
 def test_unknown_planning_scene_robot(tmp_path):
