@@ -4,6 +4,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import yaml
@@ -15,20 +16,31 @@ from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
 
 
 def _output_file(path: str | None, flag: str) -> Path | None:
-    """`path` as a file to write, its folder made: checked before any planning, so a bad path
-    fails at once with exit status 2 instead of after the work."""
+    """`path` as a file to write, its folder made: checked before any planning, by writing there,
+    so a bad path fails at once with exit status 2 instead of after the work."""
     if path is None:
         return None
+    if not path:
+        raise invalid(flag, "''", "empty path")
     target = Path(path)
     if target.is_dir():
         raise invalid(flag, path, "is a folder, not a file")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
+        if target.exists():
+            open(target, "ab").close()  # writable, and left as it is
+        else:
+            tempfile.TemporaryFile(dir=target.parent).close()
     except OSError as error:
-        raise invalid(flag, path, f"cannot make its folder ({error.strerror})") from None
-    if not os.access(target.parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise invalid(flag, path, "not writable")
+        raise invalid(flag, path, f"not writable ({error.strerror})") from None
     return target
+
+
+def _write(path: Path, text: str, flag: str) -> None:
+    try:
+        path.write_text(text)
+    except OSError as error:
+        raise invalid(flag, str(path), f"cannot write ({error.strerror})") from None
 
 
 def _output_folder(path: str, flag: str) -> Path:
@@ -82,7 +94,7 @@ def _solve(args) -> int:
     )
     record = result.to_json()
     if out:
-        out.write_text(json.dumps(record, indent=2))
+        _write(out, json.dumps(record, indent=2), "--out")
     state = "success" if result.success else f"failure ({result.status}: {result.message})"
     print(f"{args.solver} on {scene.name}: {state}, cost {result.cost:.4f}, {result.planning_time_s * 1000:.1f} ms")
     return 0 if result.success else 1
@@ -90,6 +102,8 @@ def _solve(args) -> int:
 
 def _plan(args) -> int:
     out, record_path = _output_file(args.out, "--out"), _output_file(args.record, "--record")
+    if out is not None and record_path is not None and out.resolve() == record_path.resolve():
+        raise invalid("--record", args.record, "is the --out file too: give each its own")
     scene = load_scene(args.scene, args.request)
     workers = args.workers or min(os.cpu_count() or 1, 64)
     options = PlannerOptions(time_limit=args.time_limit, batch=args.batch, workers=workers).validate()
@@ -105,7 +119,7 @@ def _plan(args) -> int:
             recording.close()
     record = result.to_json()
     if out:
-        out.write_text(json.dumps(record, indent=2))
+        _write(out, json.dumps(record, indent=2), "--out")
     runs = result.details["trajopt_runs"]
     if result.success:
         grasp = result.details["grasp"]

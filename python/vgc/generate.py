@@ -175,6 +175,8 @@ def generate_scenes(kind: str, count: int, seed: int, out: Path) -> list[Path]:
     """`count` verified scenes, seeds `seed`..`seed + count - 1`, written as `<kind>_<seed>.yaml`."""
     if count < 1:
         raise invalid("generate", "count", "must be at least 1")
+    if not 0 <= seed <= 2**32 - count:
+        raise invalid("generate", "seed", f"must lie in [0, 2**32 - count] (count {count}), got {seed}")
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for index in range(count):

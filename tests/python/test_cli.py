@@ -63,6 +63,11 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
         (["plan", "--scene", "cylinder_2", "--out", str(a_file / "result.json")], "--out"),  # under a file
         (["scenes", "generate", "--kind", "table", "--count", "1", "--out", str(a_file)], "--out"),
         (["bench", "--scenes", "cylinder_2", "--trials", "1", "--out", str(a_file)], "--out"),
+        (["plan", "--scene", "cylinder_2", "--out", ""], "--out"),
+        (["plan", "--scene", "cylinder_2", "--out", "/proc/result.json"], "--out"),  # root may, /proc may not
+        (["plan", "--scene", "cylinder_2", "--record", "/proc/plan.rrd"], "--record"),
+        (["plan", "--scene", "cylinder_2", "--record", str(a_file), "--out", str(a_file)], "--record"),
+        (["scenes", "generate", "--kind", "table", "--count", "1", "--seed", "-1", "--out", str(tmp_path)], "generate"),
     ]
     for command, flag in commands:
         assert main(command) == 2, command
