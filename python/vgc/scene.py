@@ -6,6 +6,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
+from ._fields import brief, fits_type
 from .errors import invalid
 from .robot import RobotModel
 
@@ -52,6 +53,34 @@ def pose_matrix(position, quaternion_xyzw) -> np.ndarray:
     return matrix
 
 
+def _real_vector(value, length: int, source: str, field: str) -> np.ndarray:
+    """`value` as `length` finite floats, or InvalidInputError naming `field`."""
+    try:
+        vector = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
+        raise invalid(source, field, f"expected {length} numbers, got {brief(value)}") from None
+    if vector.dtype.kind not in "iuf" or vector.shape != (length,):
+        raise invalid(source, field, f"expected {length} real numbers, got {brief(value)}")
+    vector = vector.astype(float)
+    if not np.all(np.isfinite(vector)):
+        raise invalid(source, field, f"must be finite, got {brief(vector.tolist())}")
+    return vector
+
+
+def _check_grasp_parameters(grasp, source: str) -> None:
+    """A hand-chosen grasp: face (a string), theta and s (numbers), alpha (a number, optional)."""
+    if not isinstance(grasp, dict):
+        raise invalid(source, "fixed_grasp", f"expected a dict (face, theta, s, alpha), got {brief(grasp)}")
+    for key in grasp:
+        if key not in ("face", "theta", "s", "alpha"):
+            raise invalid(source, f"fixed_grasp.{key}", "unknown key (face, theta, s, alpha)")
+    if not isinstance(grasp.get("face"), str):
+        raise invalid(source, "fixed_grasp.face", f"expected a face name, got {brief(grasp.get('face'))}")
+    for key in ("theta", "s", "alpha"):
+        if (key in grasp or key != "alpha") and not fits_type(grasp.get(key), float):
+            raise invalid(source, f"fixed_grasp.{key}", f"expected a finite number, got {brief(grasp.get(key))}")
+
+
 @dataclass(frozen=True)
 class SceneObject:
     """A primitive object. Dimensions follow MoveIt: box [x, y, z] full extents, cylinder
@@ -62,6 +91,33 @@ class SceneObject:
     dimensions: tuple
     position: np.ndarray
     quaternion_xyzw: np.ndarray
+
+    def __post_init__(self):
+        """Checks every field (InvalidInputError naming it), as the scene loaders do for files: a
+        hand-built object must not reach the collision model malformed. The position and
+        quaternion become float arrays, the quaternion normalised (within 1e-3 of unit length)."""
+        source = f"SceneObject '{self.id}'" if isinstance(self.id, str) else "SceneObject"
+        if not isinstance(self.id, str) or not self.id:
+            raise invalid(source, "id", f"expected a non-empty string, got {brief(self.id)}")
+        if self.type not in OBJECT_TYPES:
+            raise invalid(source, "type", f"unknown type {brief(self.type)} (one of {', '.join(OBJECT_TYPES)})")
+        dimensions = _real_vector(self.dimensions, DIMENSION_COUNT[self.type], source, "dimensions")
+        if np.any(dimensions <= 0) or np.any(dimensions > _core.kMaxExtent):
+            raise invalid(
+                source,
+                "dimensions",
+                f"must be positive and at most {_core.kMaxExtent:g} m, got {brief(dimensions.tolist())}",
+            )
+        position = _real_vector(self.position, 3, source, "position")
+        if np.any(np.abs(position) > _core.kMaxExtent):
+            raise invalid(source, "position", f"must lie within {_core.kMaxExtent:g} m of the robot base")
+        quaternion = _real_vector(self.quaternion_xyzw, 4, source, "quaternion_xyzw")
+        norm = float(np.linalg.norm(quaternion))
+        if abs(norm - 1.0) > 1e-3:
+            raise invalid(source, "quaternion_xyzw", f"x y z w must have unit length, got norm {norm:.6g}")
+        object.__setattr__(self, "dimensions", tuple(float(v) for v in dimensions))
+        object.__setattr__(self, "position", position)
+        object.__setattr__(self, "quaternion_xyzw", quaternion / norm)
 
     def shape(self) -> _core.Shape:
         d = self.dimensions
@@ -101,6 +157,27 @@ class Scene:
     source: str = ""
     base_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
     fixed_grasp: dict | None = None  # hand-chosen grasp parameters (face, theta, s, alpha) for Fixed Goal
+
+    def __post_init__(self):
+        """Checks the fields a hand-built scene could get wrong (InvalidInputError naming them);
+        the start becomes a float array."""
+        source = self.source or (self.name if isinstance(self.name, str) else "Scene")
+        if not isinstance(self.robot, RobotModel):
+            raise invalid(source, "robot", f"expected a RobotModel, got {type(self.robot).__name__}")
+        if not isinstance(self.group, str) or self.group not in self.robot.groupNames():
+            known = ", ".join(self.robot.groupNames())
+            raise invalid(source, "group", f"unknown planning group {brief(self.group)} (known: {known})")
+        self.start = _real_vector(self.start, self.robot.dof, source, "start")
+        if not isinstance(self.objects, list) or not all(isinstance(o, SceneObject) for o in self.objects):
+            raise invalid(source, "objects", "expected a list of SceneObject")
+        ids = [o.id for o in self.objects]
+        for i, object_id in enumerate(ids):
+            if object_id in ids[:i]:
+                raise invalid(source, f"objects[{i}].id", f"duplicate object id '{object_id}'")
+        if self.target is not None and not isinstance(self.target, str):
+            raise invalid(source, "target", f"expected an object id or None, got {brief(self.target)}")
+        if self.fixed_grasp is not None:
+            _check_grasp_parameters(self.fixed_grasp, source)
 
     def object(self, object_id: str) -> SceneObject:
         for obj in self.objects:

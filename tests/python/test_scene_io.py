@@ -1,5 +1,6 @@
 """Scene loading: vgc's format, MoveIt import of every MotionBenchMaker problem, and bad input."""
 
+import dataclasses
 import json
 import math
 
@@ -341,3 +342,44 @@ def test_entry_points_name_an_argument_of_the_wrong_type(fetch):
         assert caught.value.field == field
     with pytest.raises(vgc.InvalidInputError, match="unknown object ''"):
         plan(vgc.load_scene("box_table"), target="")  # not the scene's own target
+
+
+def test_hand_built_scenes_are_checked():
+    """A Scene or SceneObject built in Python is checked as a file's would be, naming the field."""
+    scene = vgc.load_scene("cylinder_1")
+    table = scene.object("table")
+    bad_objects = [
+        (dict(dimensions=(1.0, 1.0)), "dimensions"),  # a box needs three
+        (dict(type="cylinder", dimensions=(0.12, 0.03, 0.5)), "dimensions"),
+        (dict(dimensions=(1.0, -1.0, 1.0)), "dimensions"),
+        (dict(quaternion_xyzw=np.zeros(4)), "quaternion_xyzw"),
+        (dict(quaternion_xyzw=[0, 0, 0, 5]), "quaternion_xyzw"),
+        (dict(quaternion_xyzw=[0, 0, 1]), "quaternion_xyzw"),
+        (dict(position=[0.5, 0.0]), "position"),
+        (dict(position=[0.5, math.nan, 0.0]), "position"),
+        (dict(type="cone"), "type"),
+        (dict(type="Box"), "type"),
+        (dict(id=5), "id"),
+    ]
+    for change, field in bad_objects:
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            dataclasses.replace(table, **change)
+        assert caught.value.field == field, change
+    turned = dataclasses.replace(table, quaternion_xyzw=[0, 0, 0, 1.0005], position=[1, 0, 0])
+    assert turned.quaternion_xyzw.tolist() == [0, 0, 0, 1] and turned.position.dtype == float
+    bad_scenes = [
+        (dict(objects=[*scene.objects, dataclasses.replace(table, position=np.ones(3))]), "objects[4].id"),
+        (dict(objects=[{"id": "a"}]), "objects"),
+        (dict(start=scene.start[:5]), "start"),
+        (dict(start=np.full_like(scene.start, np.nan)), "start"),
+        (dict(group="legs"), "group"),
+        (dict(target=3), "target"),
+        (dict(fixed_grasp={"face": "top", "theta": "x"}), "fixed_grasp.theta"),
+        (dict(fixed_grasp={"face": "round", "theta": 0.0}), "fixed_grasp.s"),
+        (dict(fixed_grasp={"face": "round", "theta": 0.0, "s": 0.0, "grip": 1}), "fixed_grasp.grip"),
+    ]
+    for change, field in bad_scenes:
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            dataclasses.replace(scene, **change)
+        assert caught.value.field == field, change
+    assert dataclasses.replace(scene, start=list(scene.start)).start.dtype == float
