@@ -43,13 +43,15 @@ class Trial:
 def scene_set(spec: str) -> list[dict]:
     """Scenes named by `spec`: `paper` (the four built-in scenes of the paper), a built-in scene
     name, a scene file, a folder of scene files, or `mbm:FOLDER[:N]` (the first N grasp tasks per
-    scenario of a MotionBenchMaker folder with tasks.json)."""
+    scenario of a MotionBenchMaker folder with tasks.json; tasks whose target is null are none)."""
     if spec == "paper":
         return [{"scene": name, "label": name} for name in PAPER_SCENES]
     if spec in builtin_scene_names():
         return [{"scene": spec, "label": spec}]
     if spec.startswith("mbm:"):
         folder, _, count = spec[4:].partition(":")
+        if count and (not count.isdigit() or int(count) < 1):
+            raise invalid("bench", "scenes", f"'{spec}': N in mbm:FOLDER:N must be a positive integer")
         return _mbm_tasks(Path(folder), int(count) if count else None)
     path = Path(spec)
     if path.is_dir():
@@ -66,8 +68,19 @@ def _mbm_tasks(folder: Path, per_scenario: int | None) -> list[dict]:
     index = folder / "tasks.json"
     if not index.is_file():
         raise invalid(str(index), "file", "no such file")
+    try:
+        entries = json.loads(index.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise invalid(str(index), "file", f"not JSON ({error.__class__.__name__}: {error})") from None
+    if not isinstance(entries, list):
+        raise invalid(str(index), "tasks", f"expected a list of tasks, got {type(entries).__name__}")
     tasks, counts = [], {}
-    for entry in json.loads(index.read_text()):
+    for i, entry in enumerate(entries):
+        if isinstance(entry, dict) and "target" in entry and entry["target"] is None:
+            continue  # a problem with no object to grasp is no grasp task
+        for key in TASK_KEYS:
+            if not isinstance(entry, dict) or not isinstance(entry.get(key), str) or not entry[key]:
+                raise invalid(str(index), f"[{i}].{key}", "missing or not a non-empty string")
         counts[entry["scenario"]] = counts.get(entry["scenario"], 0) + 1
         if per_scenario is None or counts[entry["scenario"]] <= per_scenario:
             tasks.append(
@@ -81,6 +94,9 @@ def _mbm_tasks(folder: Path, per_scenario: int | None) -> list[dict]:
     return tasks
 
 
+TASK_KEYS = ("scenario", "index", "scene", "request", "target")
+
+
 def make_trials(
     scenes: list[dict], methods: list[str], trials: int, time_limit: float, seed: int = 0, options: dict | None = None
 ) -> list[Trial]:
@@ -89,12 +105,26 @@ def make_trials(
     from .planner import METHODS
 
     overrides = tuple(sorted((options or {}).items()))
+    if "time_limit" in dict(overrides):
+        raise invalid("bench", "option", "time_limit is the sweep's own --time-limit, not an option")
     trial_options(overrides, time_limit)
     for method in methods:
         if method not in METHODS:
             raise invalid("bench", "methods", f"unknown method '{method}' (one of {', '.join(METHODS)})")
+    if len(set(methods)) < len(methods):
+        raise invalid("bench", "methods", "a method is named twice")
     if trials < 1:
         raise invalid("bench", "trials", "must be at least 1")
+    if not 0 <= seed <= 2**32 - trials:
+        raise invalid("bench", "seed", f"seeds {seed} to {seed + trials - 1} must lie in [0, 2**32)")
+    labels = {}
+    for scene in scenes:  # tables and the resume tell trials apart by label
+        if labels.setdefault(scene["label"], scene) is not scene:
+            raise invalid(
+                "bench",
+                "scenes",
+                f"two scenes are labelled '{scene['label']}' ({labels[scene['label']]['scene']}, {scene['scene']})",
+            )
     return [
         Trial(s["scene"], s["label"], m, i, seed + i, time_limit, s.get("request"), s.get("target"), overrides)
         for s in scenes
@@ -157,6 +187,13 @@ def load_records(out: Path, repair: bool = False) -> list[dict]:
     lines = data.split(b"\n")
     torn = lines.pop()  # empty when the file ends with its newline
     records = [_record(line, path, number) for number, line in enumerate(lines, 1)]
+    lines_of = {}
+    for number, record in enumerate(records, 1):
+        if lines_of.setdefault(record_key(record), number) != number:
+            where = f"{path}:{number}"
+            raise invalid(
+                where, "record", f"trial {record_key(record)} is recorded on line {lines_of[record_key(record)]} too"
+            )
     if torn and repair:
         with path.open("r+b") as handle:
             handle.truncate(len(data) - len(torn))
@@ -183,9 +220,9 @@ def record_key(record: dict) -> tuple:
     return (record["label"], record["method"], record["trial"])
 
 
-def _spec_options(record: dict) -> tuple:
-    spec = record.get("trial_spec", {})
-    return tuple(tuple(pair) for pair in spec.get("options", [])), spec.get("time_limit")
+def _same_spec(record: dict, trial: Trial) -> bool:
+    """Whether a record's trial was this one: scene, request, target, seed, budget and options."""
+    return record.get("trial_spec") == json.loads(json.dumps(asdict(trial)))
 
 
 def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, progress: bool = True) -> list[dict]:
@@ -193,13 +230,17 @@ def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, 
     (and flushed to disk) at once, so an interrupted sweep loses none. `scheduler` (a Dask
     scheduler address, or a dask.distributed Client) runs them on that cluster; otherwise
     `workers` local processes (0: one per core)."""
+    if not fits_type(workers, int) or workers < 0:
+        raise invalid("bench", "workers", f"must be 0 (one per core) or more, got {workers!r}")
     out.mkdir(parents=True, exist_ok=True)
     records = load_records(out, repair=True)
     done = {record_key(r): r for r in records}
     for trial in trials:
-        if trial.key in done and _spec_options(done[trial.key]) != (trial.options, trial.time_limit):
+        if trial.key in done and not _same_spec(done[trial.key], trial):
             raise invalid(
-                str(out), "trials", f"{trial.key} was run with other options or time limit: use another --out folder"
+                str(out),
+                "trials",
+                f"{trial.key} was run as another trial (scene, seed, time limit or options): use another --out folder",
             )
     pending = [t for t in trials if t.key not in done]
     bar = _Progress(len(trials), len(trials) - len(pending), records, enabled=progress)

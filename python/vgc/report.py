@@ -138,6 +138,8 @@ def markdown_table(summary: dict) -> str:
 
 def write_report(folder: Path) -> Path:
     """report.md and the PNG plots in `folder`, from its trials; returns the report's path."""
+    if not folder.is_dir():
+        raise invalid(str(folder), "folder", "no such folder" if not folder.exists() else "not a folder")
     records = load_records(folder)
     if not records:
         raise invalid(str(folder), "trials", "no finished trials to report")

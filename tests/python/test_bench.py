@@ -15,6 +15,7 @@ from vgc.bench import TRIALS_FILE, load_records, make_trials, run_sweep, scene_s
 from vgc.generate import generate_scenes
 from vgc.planner import plan
 from vgc.report import bootstrap_interval, summarize, wilson_interval, write_report
+from vgc.scene_io import SCENES_DIR
 
 TIMING = {"planning_time_s", "solve_time_s", "host"}
 
@@ -83,6 +84,56 @@ def test_trials_run_with_their_options_and_a_folder_keeps_one_set(tmp_path):
     with pytest.raises(vgc.InvalidInputError) as error:
         make_trials(scene_set("cylinder_2"), ["vg_single"], trials=1, time_limit=30.0, options={"grasp.bogus": 1})
     assert error.value.field == "bogus"
+    # Another seed under the same labels is another trial, not one to skip.
+    reseeded = make_trials(scene_set("cylinder_2"), ["vg_single"], trials=1, time_limit=30.0, seed=5, options=options)
+    with pytest.raises(vgc.InvalidInputError) as error:
+        run_sweep(reseeded, tmp_path, workers=1, progress=False)
+    assert error.value.field == "trials"
+
+
+def test_a_sweep_that_would_repeat_or_mislabel_trials_is_refused(tmp_path):
+    scenes = scene_set("cylinder_2")
+    (tmp_path / "a").mkdir()
+    copy = tmp_path / "a" / "cylinder_2.yaml"
+    copy.write_text((SCENES_DIR / "box_table.yaml").read_text())
+    bad = [
+        (dict(scenes=scenes + scene_set(str(copy))), "scenes"),  # two scenes labelled cylinder_2
+        (dict(methods=["vg_single", "vg_single"]), "methods"),
+        (dict(seed=2**32 - 1, trials=2), "seed"),
+        (dict(seed=-1), "seed"),
+        (dict(options={"time_limit": 1.0}), "option"),
+    ]
+    for change, field in bad:
+        arguments = {"scenes": scenes, "methods": ["vg_single"], "trials": 1, "time_limit": 5.0, **change}
+        with pytest.raises(vgc.InvalidInputError) as error:
+            make_trials(**arguments)
+        assert error.value.field == field, change
+    with pytest.raises(vgc.InvalidInputError) as error:
+        run_sweep(make_trials(scenes, ["vg_single"], 1, 5.0), tmp_path, workers=-1, progress=False)
+    assert error.value.field == "workers"
+    for spec in ("mbm:/nowhere:x", "mbm:/nowhere:0", "mbm:/nowhere:-2"):
+        with pytest.raises(vgc.InvalidInputError) as error:
+            scene_set(spec)
+        assert error.value.field == "scenes"
+    folder = tmp_path / "mbm"
+    folder.mkdir()
+    for text, field in (
+        ('[{"scenario":', "file"),
+        ('{"a": 1}', "tasks"),
+        ('[{"index": "1", "scene": "s.yaml"}]', "[0].scenario"),
+    ):
+        (folder / "tasks.json").write_text(text)
+        with pytest.raises(vgc.InvalidInputError) as error:
+            scene_set(f"mbm:{folder}")
+        assert error.value.field == field
+    # A trial recorded twice (two sweeps into one folder at once, say) is named, not counted twice.
+    record = synthetic("cylinder_2", "vg_single", [(True, 1.0, 1.0)])[0]
+    (tmp_path / TRIALS_FILE).write_text((json.dumps(record) + "\n") * 2)
+    with pytest.raises(vgc.InvalidInputError) as error:
+        load_records(tmp_path)
+    assert error.value.field == "record" and ":2" in error.value.source
+    with pytest.raises(vgc.InvalidInputError, match="no such folder"):
+        write_report(tmp_path / "nowhere")
 
 
 def synthetic(label, method, outcomes):
