@@ -112,11 +112,17 @@ def _plan(args) -> int:
         from .recording import Recording  # rerun loads only when a recording is asked for
 
         recording = Recording(record_path, scene)
+    bad_input = False
     try:
         result = plan(scene, args.target, args.method, args.seed, options, recording)
+    except VgcError:
+        bad_input = True
+        raise
     finally:
         if recording is not None:
             recording.close()
+            if bad_input:  # no recording, as no result file
+                record_path.unlink(missing_ok=True)
     record = result.to_json()
     if out:
         _write(out, json.dumps(record, indent=2), "--out")

@@ -533,16 +533,16 @@ def _draws(
     return _Draws(rejected, grasp, outcome, int(rng.integers(2**31)))
 
 
-def _take(query: _Query, iteration: int, draws: _Draws, state: dict, **outer) -> None:
-    """Logs and records an iteration's draws: its rejected grasps, then its outer run (with `outer`
-    beside the commitment state)."""
+def _take(query: _Query, iteration: int, draws: _Draws, state: dict) -> None:
+    """Logs and records an iteration's draws: its rejected grasps, then its outer run, each with
+    the commitment state."""
     for grasp, outcome in draws.rejected:
         if query.recording is not None:
             query.recording.log_grasp(iteration, grasp)
         query.log(iteration, "rejected", grasp, outcome, **state)
     if query.recording is not None:
         query.recording.log_grasp(iteration, draws.grasp)
-    query.log(iteration, "outer", draws.grasp, draws.outcome, **outer, **state)
+    query.log(iteration, "outer", draws.grasp, draws.outcome, **state)
 
 
 def _always_rrt(query: _Query) -> bool:
@@ -623,6 +623,7 @@ def _rrt_connect(query: _Query):
             "success": bool(result.success),
             "cost": float(result.cost),
             "status": result.status,
+            "waypoints": int(len(result.trajectory)),
             "samples": int(result.samples),
             "solve_time_s": float(result.planning_time),
         }
@@ -683,9 +684,10 @@ def _ours(query: _Query):
             draws = runs[position].result()
             result = draws.outcome
             successes += int(result.success)
+            state["s"] = successes  # counted after this run, for its records and its refinements'
             if result.status not in REJECTED_GRASP:
                 failures = 0 if result.success else failures + 1
-            _take(query, k, draws, state, s=successes)
+            _take(query, k, draws, state)
             if result.success:
                 entry = (k, draws.grasp, result, draws.refine_seed)
                 pending.append(entry)

@@ -48,10 +48,13 @@ def test_plan_writes_the_result_and_a_recording(tmp_path, capsys):
     assert rrd.stat().st_size > 0 and f"rerun {rrd}" in printed
 
 
-def test_plan_errors_exit_2(capsys):
-    assert main(["plan", "--scene", "cylinder_2", "--target", "nothing"]) == 2
+def test_plan_errors_exit_2(capsys, tmp_path):
+    record, out = tmp_path / "plan.rrd", tmp_path / "plan.json"
+    command = ["plan", "--scene", "cylinder_2", "--target", "nothing", "--record", str(record), "--out", str(out)]
+    assert main(command) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "target" in err[0] and "nothing" in err[0]
+    assert not record.exists() and not out.exists()  # bad input leaves no files
 
 
 def test_output_paths_are_checked_before_any_work(tmp_path, capsys):

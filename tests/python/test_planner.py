@@ -89,6 +89,8 @@ def test_commitment_follows_the_papers_schedule(ours, name):
     for run in refinements:
         assert run["mu"] <= options.mu_max * (1 + 1e-12)
         assert run["waypoints"] in (0, options.waypoints)
+    for run in result.details["iterations"]:  # the state docs/results.md promises on each record
+        assert {"mu", "horizon", "committed", "s", "s_thres"} <= set(run), run["kind"]
     assert len(outer) == options.max_iterations
     best = min((r["cost"] for r in refinements if r["success"]), default=None)
     assert result.cost == pytest.approx(best)
@@ -182,6 +184,7 @@ def test_the_rrt_connect_baseline_spends_a_budget_in_samples():
     assert found.success, found.message
     (search,) = [r for r in found.details["iterations"] if r["kind"] == "rrt_connect"]
     assert 2 <= search["samples"] <= PlannerOptions().rrt_max_samples
+    assert search["waypoints"] == len(found.trajectory)
     short = plan(scene, method="rrt_connect", seed=3, options=planner_options(rrt_max_samples=search["samples"] - 1))
     (stopped,) = [r for r in short.details["iterations"] if r["kind"] == "rrt_connect"]
     assert not short.success and stopped["status"] == "sample_limit"
