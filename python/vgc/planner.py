@@ -35,7 +35,7 @@ INITIALISATIONS = ("straight", "rrt_connect")
 class PlannerOptions:
     """Parameters of the grasp planners (the paper's Table I and its baselines)."""
 
-    mu_max: float = 1e-3  # Final constraint tolerance: every answer violates no constraint by more.
+    mu_max: float = 1e-3  # Final constraint tolerance: no answer violates a constraint (past its own tolerance) more.
     mu0_factor: float = 100.0  # mu0 = mu0_factor * mu_max: the relaxed tolerance of the first iterations.
     mu_decay: float = 0.1  # mu is multiplied by this at each commitment step, down to mu_max.
     max_iterations: int = 15  # MaxIters: TrajOpt runs towards sampled grasps (refinements, rejections not counted).

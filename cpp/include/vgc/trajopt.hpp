@@ -45,7 +45,7 @@ struct TrajOptOptions {
   std::map<int, double> object_safety_distance;  ///< d_safe per world object index (e.g. a grasp target).
   double activation_margin = 0.03;               ///< Distances are computed up to d_safe plus this (m).
   int interpolation_steps = 2;                   ///< Collision constraints at this many points between waypoints.
-  double position_tolerance = 1e-3;              ///< Pose goal: allowed position error (m).
+  double position_tolerance = 1e-3;              ///< Pose goal: allowed position error (m, per axis).
   double orientation_tolerance = 1e-2;           ///< Pose goal: allowed rotation error (rad, per axis of the log map).
   double penalty = 10.0;                         ///< Initial l1 penalty per metre (or radian) of violation.
   double penalty_growth = 10.0;                  ///< Factor on the penalty while a violation exceeds the tolerance.
