@@ -117,6 +117,21 @@ class Fields:
         return q / norm
 
 
+def real_vector(value, length: int, source: str, field: str) -> np.ndarray:
+    """`value` (a sequence or an array) as `length` finite floats, or InvalidInputError naming `field`
+    (complex, text or object values are no real numbers)."""
+    try:
+        vector = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
+        raise invalid(source, field, f"expected {length} numbers, got {brief(value)}") from None
+    if vector.dtype.kind not in "iuf" or vector.shape != (length,):
+        raise invalid(source, field, f"expected {length} real numbers, got {brief(value)}")
+    vector = vector.astype(float)
+    if not np.all(np.isfinite(vector)):
+        raise invalid(source, field, f"must be finite, got {brief(vector.tolist())}")
+    return vector
+
+
 def as_path(value, source: str, field: str) -> Path:
     """`value` as a file system path; InvalidInputError naming `field` for anything else."""
     if not isinstance(value, (str, os.PathLike)):

@@ -6,7 +6,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from ._fields import brief, fits_type
+from ._fields import brief, fits_type, real_vector
 from .errors import invalid
 from .robot import RobotModel
 
@@ -53,32 +53,23 @@ def pose_matrix(position, quaternion_xyzw) -> np.ndarray:
     return matrix
 
 
-def _real_vector(value, length: int, source: str, field: str) -> np.ndarray:
-    """`value` as `length` finite floats, or InvalidInputError naming `field`."""
-    try:
-        vector = np.asarray(value)
-    except (TypeError, ValueError):  # ragged
-        raise invalid(source, field, f"expected {length} numbers, got {brief(value)}") from None
-    if vector.dtype.kind not in "iuf" or vector.shape != (length,):
-        raise invalid(source, field, f"expected {length} real numbers, got {brief(value)}")
-    vector = vector.astype(float)
-    if not np.all(np.isfinite(vector)):
-        raise invalid(source, field, f"must be finite, got {brief(vector.tolist())}")
-    return vector
-
-
-def _check_grasp_parameters(grasp, source: str) -> None:
-    """A hand-chosen grasp: face (a string), theta and s (numbers), alpha (a number, optional)."""
+def grasp_parameters(grasp, source: str) -> dict:
+    """A hand-chosen grasp as {face, theta, s, alpha}: face a string, theta and s finite numbers,
+    alpha one too (default 0); InvalidInputError naming the field otherwise."""
     if not isinstance(grasp, dict):
-        raise invalid(source, "fixed_grasp", f"expected a dict (face, theta, s, alpha), got {brief(grasp)}")
+        raise invalid(source, "fixed_grasp", f"expected a mapping (face, theta, s, alpha), got {brief(grasp)}")
     for key in grasp:
         if key not in ("face", "theta", "s", "alpha"):
             raise invalid(source, f"fixed_grasp.{key}", "unknown key (face, theta, s, alpha)")
-    if not isinstance(grasp.get("face"), str):
+    if not isinstance(grasp.get("face"), str) or not grasp["face"]:
         raise invalid(source, "fixed_grasp.face", f"expected a face name, got {brief(grasp.get('face'))}")
+    parameters = {"face": grasp["face"]}
     for key in ("theta", "s", "alpha"):
-        if (key in grasp or key != "alpha") and not fits_type(grasp.get(key), float):
-            raise invalid(source, f"fixed_grasp.{key}", f"expected a finite number, got {brief(grasp.get(key))}")
+        value = grasp.get(key, 0.0 if key == "alpha" else None)
+        if not fits_type(value, float):
+            raise invalid(source, f"fixed_grasp.{key}", f"expected a finite number, got {brief(value)}")
+        parameters[key] = float(value)
+    return parameters
 
 
 @dataclass(frozen=True)
@@ -101,17 +92,17 @@ class SceneObject:
             raise invalid(source, "id", f"expected a non-empty string, got {brief(self.id)}")
         if self.type not in OBJECT_TYPES:
             raise invalid(source, "type", f"unknown type {brief(self.type)} (one of {', '.join(OBJECT_TYPES)})")
-        dimensions = _real_vector(self.dimensions, DIMENSION_COUNT[self.type], source, "dimensions")
+        dimensions = real_vector(self.dimensions, DIMENSION_COUNT[self.type], source, "dimensions")
         if np.any(dimensions <= 0) or np.any(dimensions > _core.kMaxExtent):
             raise invalid(
                 source,
                 "dimensions",
                 f"must be positive and at most {_core.kMaxExtent:g} m, got {brief(dimensions.tolist())}",
             )
-        position = _real_vector(self.position, 3, source, "position")
+        position = real_vector(self.position, 3, source, "position")
         if np.any(np.abs(position) > _core.kMaxExtent):
             raise invalid(source, "position", f"must lie within {_core.kMaxExtent:g} m of the robot base")
-        quaternion = _real_vector(self.quaternion_xyzw, 4, source, "quaternion_xyzw")
+        quaternion = real_vector(self.quaternion_xyzw, 4, source, "quaternion_xyzw")
         norm = float(np.linalg.norm(quaternion))
         if abs(norm - 1.0) > 1e-3:
             raise invalid(source, "quaternion_xyzw", f"x y z w must have unit length, got norm {norm:.6g}")
@@ -167,7 +158,7 @@ class Scene:
         if not isinstance(self.group, str) or self.group not in self.robot.groupNames():
             known = ", ".join(self.robot.groupNames())
             raise invalid(source, "group", f"unknown planning group {brief(self.group)} (known: {known})")
-        self.start = _real_vector(self.start, self.robot.dof, source, "start")
+        self.start = real_vector(self.start, self.robot.dof, source, "start")
         if not isinstance(self.objects, list) or not all(isinstance(o, SceneObject) for o in self.objects):
             raise invalid(source, "objects", "expected a list of SceneObject")
         ids = [o.id for o in self.objects]
@@ -177,7 +168,7 @@ class Scene:
         if self.target is not None and not isinstance(self.target, str):
             raise invalid(source, "target", f"expected an object id or None, got {brief(self.target)}")
         if self.fixed_grasp is not None:
-            _check_grasp_parameters(self.fixed_grasp, source)
+            self.fixed_grasp = grasp_parameters(self.fixed_grasp, source)
 
     def object(self, object_id: str) -> SceneObject:
         for obj in self.objects:

@@ -11,7 +11,15 @@ from ._fields import Fields, as_path, brief
 from .errors import invalid
 from .grasps import GraspSampler, scene_gripper
 from .robot import RobotModel, load_robot, robot_by_name
-from .scene import DIMENSION_COUNT, OBJECT_TYPES, Scene, SceneObject, pose_matrix, quaternion_from_rotation
+from .scene import (
+    DIMENSION_COUNT,
+    OBJECT_TYPES,
+    Scene,
+    SceneObject,
+    grasp_parameters,
+    pose_matrix,
+    quaternion_from_rotation,
+)
 
 SCENES_DIR = Path(str(resources.files("vgc") / "data" / "scenes"))
 FORMAT_VERSION = 1
@@ -311,7 +319,7 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
     target = fields.get(data, "target", "", default=None, kind=str)
     fixed_grasp = None
     if "fixed_grasp" in data:
-        fixed_grasp = _read_fixed_grasp(fields.get(data, "fixed_grasp", "", kind=dict), fields)
+        fixed_grasp = grasp_parameters(fields.get(data, "fixed_grasp", ""), fields.source)
     scene = Scene(
         name=fields.get(data, "name", "", default=path.stem, kind=str),
         robot=robot,
@@ -337,18 +345,6 @@ def _check_fixed_grasp(scene: Scene, grasp: dict, fields: Fields) -> None:
         raise fields.error("fixed_grasp", "needs the scene's target")
     sampler = GraspSampler(scene, scene.target, scene_gripper(scene))
     sampler.check(grasp["face"], grasp["theta"], grasp["s"], grasp["alpha"], fields.source, "fixed_grasp.")
-
-
-def _read_fixed_grasp(entry: dict, fields: Fields) -> dict:
-    """The hand-chosen grasp of the Fixed Goal baseline: face, theta, s and (round objects) alpha."""
-    unknown = set(entry) - {"face", "theta", "s", "alpha"}
-    if unknown:
-        raise fields.error(f"fixed_grasp.{sorted(map(str, unknown))[0]}", "unknown key (face, theta, s, alpha)")
-    grasp = {"face": str(fields.get(entry, "face", "fixed_grasp", kind=str))}
-    for key in ("theta", "s", "alpha"):
-        default = ... if key != "alpha" else 0.0
-        grasp[key] = fields.number(fields.get(entry, key, "fixed_grasp", default=default), f"fixed_grasp.{key}")
-    return grasp
 
 
 SOLID_PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}  # shape_msgs/SolidPrimitive

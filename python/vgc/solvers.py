@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from ._fields import Fields, fits_type, is_number
+from ._fields import Fields, fits_type, is_number, real_vector
 from .errors import invalid
 from .scene import Scene
 from .scene_io import joint_values
@@ -115,15 +115,7 @@ def solve(
     if not fits_type(rrt_searches, int) or not 1 <= rrt_searches <= most:
         raise invalid("solve", "rrt_searches", f"must be an integer from 1 to {most}, got {rrt_searches!r}")
     waypoints, seed, rrt_searches = int(waypoints), int(seed), int(rrt_searches)
-    try:
-        goal = np.asarray(goal)
-    except (TypeError, ValueError):  # ragged
-        raise invalid("solve", "goal", "must be numbers, one per group joint") from None
-    if goal.dtype.kind not in "iuf":  # complex, bool, text or objects
-        raise invalid("solve", "goal", f"must be real numbers, one per group joint, got dtype {goal.dtype}")
-    goal = goal.astype(float)
-    if goal.shape != (len(scene.joint_names),):
-        raise invalid("solve", "goal", f"expected {len(scene.joint_names)} values, got shape {goal.shape}")
+    goal = real_vector(goal, len(scene.joint_names), "solve", "goal")  # one per group joint
     joints = list(scene.robot.group(scene.group))
     model = scene.collision_model
     started = time.perf_counter()
