@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <functional>
 #include <limits>
 
 #include "checked.hpp"
@@ -323,6 +324,29 @@ PYBIND11_MODULE(_core, core) {
       .def_readonly("draws", &RrtConnectResult::draws)
       .def_readonly("goal_index", &RrtConnectResult::goal_index);
 
-  m.def("planRrtConnect", &planRrtConnect, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goals"),
-        py::arg("options") = RrtConnectOptions(), py::call_guard<py::gil_scoped_release>());
+  // Ctrl-C reaches Python only between bytecodes: on the main thread, where Python handles
+  // signals, the search polls for one and the binding raises it (KeyboardInterrupt).
+  m.def(
+      "planRrtConnect",
+      [](const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
+         const std::vector<Eigen::VectorXd>& goals, const RrtConnectOptions& options) {
+        const py::object threading = py::module_::import("threading");
+        const bool main_thread = threading.attr("current_thread")().is(threading.attr("main_thread")());
+        std::function<bool()> signalled;
+        if (main_thread) {
+          signalled = [] {
+            py::gil_scoped_acquire gil;
+            return PyErr_CheckSignals() != 0;  // leaves the handler's exception set
+          };
+        }
+        RrtConnectResult result;
+        {
+          py::gil_scoped_release release;
+          result = planRrtConnect(model, joints, start, goals, options, signalled);
+        }
+        if (result.status == "interrupted") throw py::error_already_set();
+        return result;
+      },
+      py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goals"),
+      py::arg("options") = RrtConnectOptions());
 }

@@ -263,7 +263,7 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
 
 RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
                                 const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
-                                const RrtConnectOptions& options) {
+                                const RrtConnectOptions& options, const std::function<bool()>& interrupted) {
   const auto clock_start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
   const RobotModel& robot = model.robot();
@@ -288,10 +288,22 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   constexpr std::int64_t kNoSuccess = std::numeric_limits<std::int64_t>::max();
   std::atomic<std::int64_t> first_success{kNoSuccess};  // the best rank of a success so far
   auto rankOf = [count](std::int64_t draws, int i) { return draws * count + i; };
+  // Polled by search 0 alone, which runs on the calling thread (a signal check must).
+  std::atomic<bool> interrupt{false};
+  double next_poll = kInterruptPollSeconds;
+  auto pollInterrupted = [&] {
+    if (interrupted && elapsed() >= next_poll) {
+      next_poll = elapsed() + kInterruptPollSeconds;
+      if (interrupted()) interrupt = true;
+    }
+  };
   std::vector<RrtConnectResult> results(count);
   auto run = [&](int i) {
     const std::uint32_t seed = options.seed + static_cast<std::uint32_t>(i) * kSearchSeedStride;
-    auto stop = [&, i](std::int64_t draws) { return rankOf(draws, i) > first_success.load(); };
+    auto stop = [&, i](std::int64_t draws) {
+      if (i == 0) pollInterrupted();
+      return interrupt.load() || rankOf(draws, i) > first_success.load();
+    };
     results[i] = search(model, joints, start, goals, options, seed, stop, elapsed);
     if (results[i].success) {
       const std::int64_t rank = rankOf(results[i].draws, i);
@@ -324,7 +336,15 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   }
   // The best rank names its search; without a success, search 0 reports why.
   const std::int64_t best = first_success.load();
-  RrtConnectResult result = std::move(results[best == kNoSuccess ? 0 : best % count]);
+  RrtConnectResult result = std::move(results[best == kNoSuccess || interrupt ? 0 : best % count]);
+  if (interrupt) {
+    result.success = false;
+    result.status = "interrupted";
+    result.path.resize(0, 0);
+    result.trajectory.resize(0, 0);
+    result.cost = 0.0;
+    result.goal_index = -1;
+  }
   result.planning_time = elapsed();
   return result;
 }

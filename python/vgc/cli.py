@@ -1,4 +1,5 @@
-"""The `vgc` command line. Errors print one line naming the file and field, and exit with status 2."""
+"""The `vgc` command line. Errors print one line naming the file and field, and exit with status 2;
+Ctrl-C prints one line and exits with status 130."""
 
 import argparse
 import json
@@ -289,6 +290,9 @@ def main(argv=None) -> int:
     except VgcError as error:
         print(f"vgc: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: one line and the shell's status for SIGINT, not a traceback
+        print("vgc: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -127,6 +127,26 @@ TEST_P(RrtConnectPlanners, APathThroughAWallTheDiscreteChecksMissIsNotReturned) 
   EXPECT_EQ(walled.samples, options.max_samples);
 }
 
+TEST_P(RrtConnectPlanners, AnInterruptStopsEverySearchLongBeforeTheTimeLimit) {
+  // A wall as thick as the slider's ball: no path, so only the interrupt ends the searches.
+  const auto robot = test::slider();
+  const CollisionModel model(robot, {{"wall", Shape::box(0.2, 1.0, 1.0), Eigen::Isometry3d::Identity()}});
+  const Eigen::VectorXd start = Eigen::VectorXd::Constant(1, -1.5);
+  const Eigen::VectorXd goal = Eigen::VectorXd::Constant(1, 1.5);
+  RrtConnectOptions options = this->options();
+  options.time_limit = 600.0;
+  for (const int searches : {1, 2}) {
+    options.searches = searches;
+    int polls = 0;
+    const RrtConnectResult result = planRrtConnect(model, {0}, start, {goal}, options, [&] { return ++polls == 3; });
+    EXPECT_FALSE(result.success);
+    EXPECT_EQ(result.status, "interrupted");
+    EXPECT_EQ(result.trajectory.size(), 0);
+    EXPECT_GE(polls, 3);
+    EXPECT_LT(result.planning_time, 60.0);  // a tenth of the limit: the third poll, 2 x 20 ms in
+  }
+}
+
 TEST_P(RrtConnectPlanners, InvalidGoalsAndStartsAreReported) {
   const auto robot = test::fetch();
   WorldObject block{"block", Shape::box(3.0, 3.0, 3.0), Eigen::Isometry3d::Identity()};

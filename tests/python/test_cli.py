@@ -1,4 +1,8 @@
 import json
+import signal
+import subprocess
+import sys
+import time
 
 from vgc.cli import main
 
@@ -77,3 +81,22 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"vgc: error: {flag}: "), err
     assert a_file.read_text() == "" and list(tmp_path.iterdir()) == [a_file]
+
+
+def test_ctrl_c_prints_one_line_and_exits_130(shared):
+    """SIGINT in the middle of a long RRT-Connect search ends `vgc solve` at once, with one line and
+    the shell's status for SIGINT. OMPL's RRT-Connect (seed 0) finds no path on bookshelf_small 0002
+    in 30 s on the 2-core VM, so it is still searching at the signal."""
+    folder = shared / "mbm" / "fetch" / "bookshelf_small_fetch"
+    command = [sys.executable, "-m", "vgc.cli", "solve", "--scene", str(folder / "scene0002.yaml")]
+    command += ["--request", str(folder / "request0002.yaml"), "--solver", "rrt_connect", "--time-limit", "120"]
+    # SIGINT as a terminal gives it, even where the test runner was started with SIGINT ignored.
+    default = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default)
+    time.sleep(4.0)  # past the imports, into the search
+    assert process.poll() is None, process.communicate()
+    signalled = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130 and err.strip().splitlines()[-1] == "vgc: interrupted", err
+    assert time.perf_counter() - signalled < 30.0  # not the 120 s the search had left

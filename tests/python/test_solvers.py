@@ -1,6 +1,9 @@
 """vgc solve: both solvers on MotionBenchMaker problems, the result contract, seeds and bad input."""
 
+import _thread
 import json
+import signal
+import threading
 import time
 
 import numpy as np
@@ -190,6 +193,43 @@ def test_a_goal_the_group_cannot_reach_names_its_joint(shared, tmp_path):
     with pytest.raises(vgc.InvalidInputError) as caught:
         load_request(path, scene.robot)
     assert caught.value.field == "goal_constraints"
+
+
+SLIDER = """<robot name="slider"><link name="base"/>
+  <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+  <joint name="x" type="prismatic"><parent link="base"/><child link="ball"/><axis xyz="1 0 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>"""
+
+
+@pytest.mark.parametrize("searches", [1, 2])
+def test_ctrl_c_stops_rrt_connect_at_once(searches):
+    """SIGINT during a search that cannot succeed (a wall across the slider's only way) raises
+    KeyboardInterrupt long before the time limit, as between Python statements."""
+    robot = _core.RobotModel.fromUrdf(SLIDER)
+    model = _core.CollisionModel(robot, [_core.WorldObject("wall", _core.Shape.box(0.2, 1.0, 1.0), np.eye(4))])
+    options = _core.RrtConnectOptions()
+    options.time_limit, options.searches = 120.0, searches
+    # Python's own SIGINT handler, even where the test runner was started with SIGINT ignored.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    started = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            _core.planRrtConnect(model, [0], np.array([-1.5]), [np.array([1.5])], options)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+    assert time.perf_counter() - started < 30.0  # a quarter of the limit
+    # From another thread, where Python takes no signals, the search is not polled and runs on.
+    options.time_limit = 0.2
+    result = []
+    worker = threading.Thread(
+        target=lambda: result.append(_core.planRrtConnect(model, [0], np.array([-1.5]), [np.array([1.5])], options))
+    )
+    worker.start()
+    worker.join()
+    assert not result[0].success and result[0].status == "Approximate solution"  # OMPL's, at the time limit
 
 
 def test_resample_keeps_the_ends_and_spacing():

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,8 +51,15 @@ struct RrtConnectResult {
 /// and a search stops once another has succeeded with fewer draws. The answer is the success with
 /// the fewest draws (the lowest index among equals): for a seed and a sample budget it repeats,
 /// whatever the threads' timing, and search 0 alone is the call with `searches` = 1.
+///
+/// `interrupted`, if given, is polled on the calling thread about every kInterruptPollSeconds while
+/// searching (for a signal, as Ctrl-C); once it returns true every search stops, and the result is a
+/// failure with status "interrupted".
 RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<int>& joints,
                                 const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
-                                const RrtConnectOptions& options = {});
+                                const RrtConnectOptions& options = {}, const std::function<bool()>& interrupted = {});
+
+/// @brief How often (s) planRrtConnect polls its `interrupted`.
+constexpr double kInterruptPollSeconds = 0.02;
 
 }  // namespace vgc
