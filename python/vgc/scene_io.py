@@ -241,15 +241,6 @@ def _make_object(object_id, kind, dimensions, position, quaternion, base_from_fr
     return SceneObject(object_id, kind, tuple(dims), pose[:3, 3], quaternion_from_rotation(pose[:3, :3]))
 
 
-def _unique(objects: list[SceneObject], fields: Fields, field: str) -> list[SceneObject]:
-    seen = set()
-    for i, obj in enumerate(objects):
-        if obj.id in seen:
-            raise fields.error(f"{field}[{i}].id", f"duplicate object id '{obj.id}'")
-        seen.add(obj.id)
-    return objects
-
-
 VGC_SCENE_KEYS = ("vgc_scene", "name", "robot", "group", "base_pose", "start", "target", "fixed_grasp", "objects")
 VGC_OBJECT_KEYS = ("id", "type", "dimensions", "pose")
 VGC_POSE_KEYS = ("position", "quaternion_xyzw")
@@ -297,7 +288,6 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         kind = fields.get(entry, "type", field, kind=str)
         dimensions = fields.get(entry, "dimensions", field)
         objects.append(_make_object(object_id, kind, dimensions, position, quaternion, base_from_world, fields, field))
-    _unique(objects, fields, "objects")
     group = fields.get(
         data,
         "group",
