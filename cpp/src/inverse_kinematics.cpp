@@ -39,6 +39,7 @@ void checkOptions(const IkOptions& options) {
   };
   atLeastOne(options.max_solutions, "max_solutions");
   atLeastOne(options.max_attempts, "max_attempts");
+  atLeastOne(options.max_attempts_without_solution, "max_attempts_without_solution");
   atLeastOne(options.max_iterations, "max_iterations");
   positive(options.position_tolerance, "position_tolerance");
   positive(options.orientation_tolerance, "orientation_tolerance");
@@ -104,7 +105,14 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   Eigen::MatrixXd normal(6, 6);
   Eigen::LDLT<Eigen::MatrixXd> normal_ldlt(6);
   for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
-    if (attempt > 0 && elapsed() > options.time_limit) break;
+    // A reachable target is nearly always found within a few random restarts (measured on sampled
+    // grasps: the first solution came after the 16th attempt for 13 of 1,633), and an unreachable
+    // one costs every attempt: most drawn grasps on a bookshelf are unreachable.
+    if (result.solutions.empty() && attempt >= options.max_attempts_without_solution) break;
+    if (attempt > 0 && elapsed() > options.time_limit) {
+      result.timed_out = true;
+      break;
+    }
     ++result.attempts;
     q = seed_configuration;
     if (attempt > 0) {

@@ -220,8 +220,8 @@ def _ik_goals(
     scene: Scene, joints: list, link: int, pose: np.ndarray, start: np.ndarray, seed: int, time_limit: float
 ) -> tuple[list[np.ndarray], str | None]:
     """collision_free_ik's goals and, when there are none, TrajOpt's status for such a pose goal:
-    unreachable_goal when IK made all its attempts without a solution (or the pose is beyond
-    reach), goal_in_collision when every solution collides; None when IK ran out of time first."""
+    unreachable_goal when IK gave up without a solution (or the pose is beyond reach),
+    goal_in_collision when every solution collides; None when IK ran out of time first."""
     ik = _core.IkOptions()
     ik.seed = seed
     ik.time_limit = min(0.5, max(time_limit, 1e-3))
@@ -238,8 +238,7 @@ def _ik_goals(
         return goals, None
     if solutions:
         return goals, "goal_in_collision"
-    exhausted = found.beyond_reach or found.attempts >= ik.max_attempts
-    return goals, "unreachable_goal" if exhausted else None
+    return goals, None if found.timed_out else "unreachable_goal"
 
 
 def _rrt_options(

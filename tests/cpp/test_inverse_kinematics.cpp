@@ -114,7 +114,40 @@ TEST(InverseKinematics, UnreachablePoseFails) {
   const auto failed = solveIk(*robot, robot->group("arm"), gripper, inside, tuck, options);
   EXPECT_FALSE(failed.success());
   EXPECT_FALSE(failed.beyond_reach);
+  EXPECT_FALSE(failed.timed_out);
   EXPECT_EQ(failed.attempts, 5);
+}
+
+TEST(InverseKinematics, GivesUpOnlyWhileNoAttemptHasFoundASolution) {
+  const auto robot = test::fetch();
+  const int gripper = robot->linkIndex("gripper_link");
+  const auto& joints = robot->group("arm_with_torso");
+  const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
+  IkOptions options;
+  options.time_limit = 60.0;  // the attempts, not the clock, end the searches
+  options.max_attempts = 40;
+  options.max_attempts_without_solution = 6;
+  // Below the floor and upside down: no attempt can succeed, so the search stops after 6.
+  Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
+  inside.translation() = reachBall(*robot, joints, gripper, tuck).centre + Eigen::Vector3d(0, 0, -1.0);
+  const IkResult unreachable = solveIk(*robot, joints, gripper, inside, tuck, options);
+  EXPECT_FALSE(unreachable.success());
+  EXPECT_FALSE(unreachable.timed_out);
+  EXPECT_EQ(unreachable.attempts, 6);
+  // A reachable pose, found from the seed: the search goes on for distinct solutions, past 6.
+  Eigen::VectorXd q = tuck;
+  std::mt19937_64 generator(5);
+  const Eigen::VectorXd random = test::randomConfiguration(*robot, generator);
+  for (int joint : joints) q[joint] = random[joint];
+  options.max_solutions = 1000;
+  const IkResult reachable = solveIk(*robot, joints, gripper, linkPose(*robot, q, gripper), q, options);
+  ASSERT_TRUE(reachable.success());
+  EXPECT_EQ(reachable.attempts, 40);
+  // The clock, not the attempts, ends a search with a budget too small for a second attempt.
+  options.time_limit = 1e-9;
+  const IkResult out_of_time = solveIk(*robot, joints, gripper, inside, tuck, options);
+  EXPECT_TRUE(out_of_time.timed_out);
+  EXPECT_EQ(out_of_time.attempts, 1);
 }
 
 TEST(InverseKinematics, ReachBallHoldsEveryForwardKinematicsPosition) {
@@ -157,6 +190,11 @@ TEST(InverseKinematics, RejectsBadArguments) {
   EXPECT_THROW(solveIk(*robot, robot->group("arm"), 1, scaled, robot->defaultConfiguration()), InvalidInput);
   IkOptions options;
   options.position_tolerance = NAN;  // was accepted: no attempt could ever converge
+  EXPECT_THROW(
+      solveIk(*robot, robot->group("arm"), 1, Eigen::Isometry3d::Identity(), robot->defaultConfiguration(), options),
+      InvalidInput);
+  options = IkOptions();
+  options.max_attempts_without_solution = 0;
   EXPECT_THROW(
       solveIk(*robot, robot->group("arm"), 1, Eigen::Isometry3d::Identity(), robot->defaultConfiguration(), options),
       InvalidInput);

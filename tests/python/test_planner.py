@@ -410,7 +410,7 @@ def test_trajopt_runs_try_denser_samples_after_a_stall_only_when_asked(monkeypat
 
 
 def test_with_rrt_connect_starts_a_grasp_ik_rules_out_is_not_optimised(monkeypatch):
-    """A drawn grasp whose RRT-Connect goals IK rules out (no solution in all its attempts, or every
+    """A drawn grasp whose RRT-Connect goals IK rules out (IK gives up without a solution, or every
     solution colliding) is rejected with TrajOpt's status for it, without TrajOpt, whose own IK
     would only search again; TrajOpt itself, given the same problem, agrees."""
     screened, optimised, rejected = {}, [], []

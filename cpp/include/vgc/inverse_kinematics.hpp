@@ -14,6 +14,7 @@ namespace vgc {
 struct IkOptions {
   int max_solutions = 4;                ///< Stop once this many distinct solutions are found.
   int max_attempts = 64;                ///< Attempts: the first from the seed configuration, the rest random.
+  int max_attempts_without_solution = 16;  ///< Give up after this many attempts while none has found a solution.
   int max_iterations = 200;             ///< Damped least-squares iterations per attempt.
   double position_tolerance = 1e-5;     ///< Accepted position error (m).
   double orientation_tolerance = 1e-4;  ///< Accepted rotation error (rad).
@@ -26,6 +27,7 @@ struct IkOptions {
 struct IkResult {
   std::vector<Eigen::VectorXd> solutions;              ///< Full configurations reaching the target, in order found.
   bool beyond_reach = false;                           ///< The target lies outside reachBall: no attempt was made.
+  bool timed_out = false;                              ///< The time limit ended the search before its attempts did.
   int attempts = 0;                                    ///< Attempts made.
   int iterations = 0;                                  ///< Iterations over all attempts.
   double solve_time = 0.0;                             ///< Wall-clock time (s).
