@@ -212,6 +212,7 @@ PYBIND11_MODULE(_core, core) {
       .def("signedDistancesBatch", &CollisionModel::signedDistancesBatch, py::arg("trajectory"), py::arg("cutoff"),
            py::arg("with_gradients") = true, py::call_guard<py::gil_scoped_release>());
 
+  m.def("describeCollision", &describeCollision, py::arg("model"), py::arg("q"));
   m.def(
       "primitiveSignedDistance",
       [](const Primitive& a, const Primitive& b) {

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "vgc/errors.hpp"
@@ -265,6 +266,20 @@ Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vect
 }
 
 }  // namespace
+
+std::string describeCollision(const CollisionModel& model, const Eigen::VectorXd& q) {
+  const std::vector<SignedDistance> overlaps = model.signedDistances(q, 0.0, false);
+  const auto deepest = std::min_element(overlaps.begin(), overlaps.end(), [](const auto& a, const auto& b) {
+    return a.distance < b.distance;
+  });
+  if (deepest == overlaps.end()) return "";
+  const auto& links = model.robot().links();
+  const std::string other = deepest->object >= 0 ? "'" + model.objects()[deepest->object].id + "'"
+                                                 : links[deepest->other_link].name;
+  char depth[32];
+  std::snprintf(depth, sizeof depth, "%.1f", -1e3 * deepest->distance);
+  return links[deepest->link].name + " and " + other + " overlap by " + depth + " mm";
+}
 
 double separationLowerBound(const Primitive& a, const Primitive& b) {
   a.shape.validate("separationLowerBound", "a");

@@ -300,7 +300,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   for (const auto& [name, configuration] : ends) {
     if (model.inCollision(configuration)) {
       result.status = "invalid_" + name;
-      result.message = "the " + name + " configuration is in collision";
+      const std::string overlap = describeCollision(model, configuration);
+      result.message = "the " + name + " configuration is in collision" + (overlap.empty() ? "" : ": " + overlap);
       result.solve_time = elapsed();
       return result;
     }

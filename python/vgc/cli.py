@@ -201,8 +201,16 @@ def _scenes(args) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """No abbreviated options (`--see 3` is not `--seed 3`), in every subcommand: their parsers are
+    of the class of the one they hang from."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, allow_abbrev=False, **kwargs)
+
+
 def parser() -> argparse.ArgumentParser:
-    root = argparse.ArgumentParser(prog="vgc", description="Grasp-aware trajectory optimisation.")
+    root = _Parser(prog="vgc", description="Grasp-aware trajectory optimisation.")
     commands = root.add_subparsers(dest="command", required=True)
     scene = commands.add_parser("scene", help="inspect scenes").add_subparsers(dest="scene_command", required=True)
     info = scene.add_parser("info", help="print a scene as loaded and the start's clearance")

@@ -20,7 +20,7 @@ from . import _core
 from ._fields import checked_fields, fits_type
 from .errors import invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
-from .scene import Scene
+from .scene import Scene, SceneObject
 from .solvers import PlanResult, resample
 
 METHODS = ("ours", "rrt_connect", "fixed_goal", "vg_single", "vg_multi")
@@ -456,6 +456,9 @@ def plan(
     if not report["start_valid"]:
         reason = "outside the joint limits" if not report["start_in_limits"] else "in collision"
         return _finish(query, method, seed, None, None, "invalid_start", f"the start configuration is {reason}")
+    out_of_reach = _beyond_reach(scene, joints, link, sampler.object)
+    if out_of_reach:
+        return _finish(query, method, seed, None, None, "target_out_of_reach", out_of_reach)
     run = {
         "ours": _ours,
         "rrt_connect": _rrt_connect,
@@ -471,6 +474,19 @@ def plan(
     else:
         trajectory, grasp, status, message = run(query)
     return _finish(query, method, seed, trajectory, grasp, status, message)
+
+
+def _beyond_reach(scene: Scene, joints: list, link: int, target: SceneObject) -> str:
+    """Why no grasp of `target` can be reached, or "": every grasp puts the gripper's centre point
+    inside the target, and the group cannot take it farther than its reach ball (reachBall)."""
+    ball = _core.reachBall(scene.robot, joints, link, scene.start)
+    nearest = np.linalg.norm(target.position - np.asarray(ball.centre)) - target.bounding_radius()
+    if nearest <= ball.radius:
+        return ""
+    return (
+        f"target '{target.id}' is out of reach: all of it is at least {nearest:.2f} m from the arm's first moving "
+        f"joint, and the gripper reaches {ball.radius:.2f} m from there"
+    )
 
 
 def _finish(query: _Query, method, seed, trajectory, grasp, status, message) -> PlanResult:

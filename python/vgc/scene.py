@@ -118,6 +118,15 @@ class SceneObject:
             return _core.Shape.cylinder(d[1], d[0])
         return _core.Shape.sphere(d[0])
 
+    def bounding_radius(self) -> float:
+        """The radius (m) of the smallest ball about `position` that holds the whole object."""
+        d = self.dimensions
+        if self.type == "box":
+            return 0.5 * float(np.linalg.norm(d))
+        if self.type == "cylinder":
+            return float(np.hypot(0.5 * d[0], d[1]))
+        return d[0]
+
     @property
     def pose(self) -> np.ndarray:
         return pose_matrix(self.position, self.quaternion_xyzw)

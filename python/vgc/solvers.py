@@ -125,8 +125,9 @@ def solve(
         options.dynamic_domain = "rrt_connect_dd" in (solver, initial)
         options.searches = rrt_searches
         rrt = _core.planRrtConnect(model, joints, scene.start, [goal], options)
+        failure = "" if rrt.success else _rrt_failure(scene, joints, goal, rrt.status)
         if solver in RRT_SOLVERS:
-            message = "" if rrt.success else f"RRT-Connect: {rrt.status}"
+            message = f"RRT-Connect: {failure}" if failure else ""
             return PlanResult(
                 rrt.success,
                 solver,
@@ -148,7 +149,7 @@ def solve(
                 time.perf_counter() - started,
                 seed,
                 rrt.status,
-                f"no RRT-Connect seed: {rrt.status}",
+                f"no RRT-Connect seed: {failure}",
             )
         # Resample the seed to exactly `waypoints` rows by arc length (TrajOpt then repairs any corner cut).
         initial_trajectory = resample(rrt.trajectory, waypoints)
@@ -177,6 +178,19 @@ def solve(
         result.message,
         details,
     )
+
+
+def _rrt_failure(scene: Scene, joints: list, goal: np.ndarray, status: str) -> str:
+    """RRT-Connect's status and, where an end is invalid, what makes it so."""
+    if status not in ("invalid_start", "invalid_goal"):
+        return status
+    q = scene.start.copy()
+    if status == "invalid_goal":
+        q[joints] = goal
+    name = status.removeprefix("invalid_")
+    overlap = _core.describeCollision(scene.collision_model, q)
+    why = f"in collision: {overlap}" if overlap else "outside the joint limits"
+    return f"{status} (the {name} configuration is {why})"
 
 
 def resample(trajectory: np.ndarray, count: int) -> np.ndarray:

@@ -193,6 +193,18 @@ TEST(CollisionModel, SliderDistanceAndGradientAreAnalytic) {
   EXPECT_DOUBLE_EQ(model.minimumDistance(Eigen::VectorXd::Zero(1), 0.5), 0.5);
 }
 
+TEST(CollisionModel, ACollisionIsDescribedByItsDeepestPair) {
+  // The slider's ball (radius 0.1) against two walls: 3 cm into the near one, 1 cm into the far one.
+  WorldObject near_wall{"near", Shape::box(0.2, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  near_wall.pose.translation().x() = 0.97;  // faces at x = 0.87 and 1.07
+  WorldObject far_wall{"far", Shape::box(0.2, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  far_wall.pose.translation().x() = 0.61;  // faces at x = 0.51 and 0.71, the ball reaching back to 0.7
+  const CollisionModel model(test::slider(), {near_wall, far_wall});
+  EXPECT_EQ(describeCollision(model, Eigen::VectorXd::Constant(1, 0.8)), "ball and 'near' overlap by 30.0 mm");
+  EXPECT_EQ(describeCollision(model, Eigen::VectorXd::Constant(1, -1.0)), "");
+  EXPECT_THROW(describeCollision(model, Eigen::VectorXd::Zero(2)), InvalidInput);
+}
+
 TEST(CollisionModel, FetchGradientsMatchFiniteDifferences) {
   const auto robot = test::fetch();
   WorldObject table{"table", Shape::box(0.8, 1.2, 0.05), Eigen::Isometry3d::Identity()};

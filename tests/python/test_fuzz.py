@@ -732,6 +732,7 @@ def test_collision_queries(q, cutoff, gradients):
     # A cutoff is a distance: finite and not negative (a negative one would read as a penetration).
     valid_q, finite_cutoff = vector_of(q, FETCH.dof), type(cutoff) is float and math.isfinite(cutoff) and cutoff >= 0
     same_as_float_copy("inCollision", MODEL.inCollision, q, valid=valid_q)
+    same_as_float_copy("describeCollision", lambda v: _core.describeCollision(MODEL, v), q, valid=valid_q)
     same_as_float_copy(
         "signedDistances", lambda v: MODEL.signedDistances(v, cutoff, gradients), q, valid=valid_q and finite_cutoff
     )

@@ -587,12 +587,35 @@ def test_worker_threads_give_the_serial_answer(batch):
         assert [r["horizon"] for r in outer[0::2]] == [r["horizon"] for r in outer[1::2]]
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_a_target_beyond_the_arms_reach_fails_at_once(method):
+    """A target wholly outside the gripper's reach ball fails before any draw, naming the target;
+    one that reaches 1 cm into the ball is left to the draws (analytic, for a sphere)."""
+    scene = vgc.load_scene("cylinder_1")
+    joints = list(scene.robot.group(scene.group))
+    ball = _core.reachBall(scene.robot, joints, scene.robot.linkIndex("gripper_link"), scene.start)
+    direction = np.array([1.0, 0.0, 0.0])
+    radius = 0.04
+    results = {}
+    for beyond in (0.01, -0.01):  # the sphere's nearest point 1 cm beyond the ball's surface, 1 cm inside
+        centre = np.asarray(ball.centre) + (ball.radius + radius + beyond) * direction
+        target = SceneObject("far_ball", "sphere", (radius,), centre, (0, 0, 0, 1))
+        far = dataclasses.replace(scene, objects=[*scene.objects, target], target="far_ball", fixed_grasp=None)
+        if method == "fixed_goal":
+            far = dataclasses.replace(far, fixed_grasp={"face": "round", "theta": 0.0, "s": 0.0, "alpha": 0.0})
+        results[beyond] = plan(far, method=method, seed=0, options=planner_options(grasp_draws=2, max_iterations=1))
+    outside = results[0.01]
+    assert not outside.success and outside.status == "target_out_of_reach"
+    assert "far_ball" in outside.message and outside.details["iterations"] == []
+    assert not results[-0.01].success and results[-0.01].status != "target_out_of_reach"
+
+
 @pytest.mark.parametrize("case", ["out of reach", "enclosed"])
 def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
     scene = vgc.load_scene("cylinder_1")
     target = scene.object("cylinder_target")
-    if case == "out of reach":
-        moved = dataclasses.replace(target, position=np.array([3.0, 0.0, 0.8]))
+    if case == "out of reach":  # within the reach ball (a loose bound), but out of the arm's reach
+        moved = dataclasses.replace(target, position=np.array([0.0, 1.6, 0.8]))
         objects = [moved if o.id == target.id else o for o in scene.objects]
     else:  # a closed box around the target: every grasp pose puts the gripper inside its walls
         shell = dataclasses.replace(target, id="shell", type="box", dimensions=(0.3, 0.3, 0.3))

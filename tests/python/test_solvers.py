@@ -90,11 +90,20 @@ def test_the_dynamic_domain_variant_leaves_goal_pockets_ompls_rrt_connect_does_n
 
 
 def test_goal_in_collision_fails_fast_with_a_reason(shared):
-    scene, goal, _ = problem(shared, index="0001")  # this grasp touches a shelf for the primitive model
+    scene, goal, _ = problem(shared, index="0001")  # the upper arm in the torso, for the primitive model
+    full = scene.start.copy()
+    full[list(scene.robot.group(scene.group))] = goal
+    deepest = min(scene.collision_model.signedDistances(full, 0.0, False), key=lambda d: d.distance)
+    links = scene.robot.links
+    other = f"'{scene.objects[deepest.object].id}'" if deepest.object >= 0 else links[deepest.other_link].name
+    overlap = f"{links[deepest.link].name} and {other} overlap by {-1e3 * deepest.distance:.1f} mm"
     for solver in ("trajopt", "rrt_connect", "rrt_connect_dd"):
         result = solve(scene, goal, solver)
         assert not result.success
         assert result.status == "invalid_goal"
+        assert result.message.endswith(
+            f"the goal configuration is in collision: {overlap}" + ")" * (solver != "trajopt")
+        )
         assert result.planning_time_s < 1.0
 
 

@@ -89,6 +89,9 @@ class CollisionModel {
   std::unique_ptr<Impl> impl_;
 };
 
+/// @brief The deepest overlap at `q`, as "<link> and <obstacle or link> overlap by X mm"; empty when none.
+std::string describeCollision(const CollisionModel& model, const Eigen::VectorXd& q);
+
 /// @brief Signed distance between two posed primitives (m, negative in penetration), with witness points.
 ///
 /// Separated pairs use FCL's GJK distance; overlapping pairs FCL's penetration contact
