@@ -135,15 +135,9 @@ def make_trials(
 
 def trial_options(overrides: tuple, time_limit: float):
     """The PlannerOptions of a trial: the defaults, its time limit and its overrides."""
-    from .planner import planner_options
+    from .planner import planner_options_from
 
-    fields = {"time_limit": time_limit}
-    for name, value in overrides:
-        if name.startswith("grasp."):
-            fields.setdefault("grasp", {})[name[len("grasp.") :]] = value
-        else:
-            fields[name] = value
-    return planner_options(**fields)
+    return planner_options_from({"time_limit": time_limit, **dict(overrides)})
 
 
 @functools.lru_cache(maxsize=4)

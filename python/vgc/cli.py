@@ -11,7 +11,7 @@ from pathlib import Path
 import yaml
 
 from .errors import VgcError, invalid
-from .planner import METHODS, PlannerOptions, plan
+from .planner import METHODS, PlannerOptions, plan, planner_options_from
 from .scene_io import builtin_scene_names, load_request, load_scene
 from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
 
@@ -107,7 +107,12 @@ def _plan(args) -> int:
         raise invalid("--record", args.record, "is the --out file too: give each its own")
     scene = load_scene(args.scene, args.request)
     workers = args.workers or min(os.cpu_count() or 1, 64)
-    options = PlannerOptions(time_limit=args.time_limit, batch=args.batch, workers=workers).validate()
+    overrides = _option_values(args.option, "plan")
+    for name, flag in (("time_limit", "--time-limit"), ("batch", "--batch"), ("workers", "--workers")):
+        if name in overrides:
+            raise invalid("plan", f"option {name}", f"give it as {flag}")
+    fields = {"time_limit": args.time_limit, "batch": args.batch, "workers": workers}
+    options = planner_options_from({**fields, **overrides})
     recording = None
     if args.record:
         from .recording import Recording  # rerun loads only when a recording is asked for
@@ -155,7 +160,8 @@ def _bench(args) -> int:
         raise invalid("bench", "scheduler", "--executor dask needs --scheduler ADDRESS")
     out = _output_folder(args.out, "--out")
     scenes = [scene for spec in args.scenes for scene in scene_set(spec)]
-    trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed, _option_values(args.option))
+    overrides = _option_values(args.option, "bench")
+    trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed, overrides)
     scheduler = args.scheduler if args.executor == "dask" else None
     records = run_sweep(trials, out, args.workers, scheduler, progress=not args.quiet)
     keys = {t.key for t in trials}
@@ -165,17 +171,17 @@ def _bench(args) -> int:
     return 0
 
 
-def _option_values(pairs: list[str]) -> dict:
+def _option_values(pairs: list[str], command: str) -> dict:
     """NAME=VALUE pairs, each VALUE read as a YAML scalar (10, 0.5, true, [0, 1.2])."""
     values = {}
     for pair in pairs:
         name, equals, text = pair.partition("=")
         if not equals or not name:
-            raise invalid("bench", "option", f"'{pair}' is not NAME=VALUE")
+            raise invalid(command, "option", f"'{pair}' is not NAME=VALUE")
         try:
             values[name] = yaml.safe_load(text)
         except yaml.YAMLError as error:
-            raise invalid("bench", f"option {name}", f"unreadable value '{text}': {error}") from None
+            raise invalid(command, f"option {name}", f"unreadable value '{text}': {error}") from None
     return values
 
 
@@ -252,6 +258,13 @@ def parser() -> argparse.ArgumentParser:
         default=0,
         help="threads for TrajOpt runs side by side: the outer iterations that cannot affect each other, "
         "then refinements (0: one per core; the answer is the same for any number)",
+    )
+    plan_command.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a PlannerOptions field (grasp.NAME for GraspOptions) over its default; repeatable",
     )
     plan_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     plan_command.add_argument("--record", help="write a rerun recording (.rrd) of the whole plan here")

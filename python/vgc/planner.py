@@ -851,6 +851,18 @@ def _outcome_summary(runs) -> str:
     return f"{summary}; {listed}" if listed else summary
 
 
+def planner_options_from(fields: dict) -> PlannerOptions:
+    """planner_options from flat field names, "grasp.NAME" for a GraspOptions field (as `--option`
+    names them)."""
+    overrides = {}
+    for name, value in fields.items():
+        if name.startswith("grasp."):
+            overrides.setdefault("grasp", {})[name[len("grasp.") :]] = value
+        else:
+            overrides[name] = value
+    return planner_options(**overrides)
+
+
 def planner_options(**overrides) -> PlannerOptions:
     """PlannerOptions with some fields replaced (grasp options by a dict under 'grasp')."""
     grasp = overrides.pop("grasp", None)

@@ -4,6 +4,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 from vgc.cli import main
 
 
@@ -59,6 +60,20 @@ def test_plan_errors_exit_2(capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "target" in err[0] and "nothing" in err[0]
     assert not record.exists() and not out.exists()  # bad input leaves no files
+
+
+def test_plan_takes_planner_options_and_no_abbreviations(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    options = ["--option", "max_iterations=2", "--option", "grasp.clearance=0.006"]
+    assert main(["plan", "--scene", "cylinder_2", "--method", "vg_single", *options, "--out", str(out)]) in (0, 1)
+    ran = json.loads(out.read_text())["options"]
+    assert ran["max_iterations"] == 2 and ran["grasp"]["clearance"] == 0.006
+    for option, field in (("workers=1", "--workers"), ("nope=1", "nope"), ("grasp.nope=1", "nope"), ("x", "x")):
+        assert main(["plan", "--scene", "cylinder_2", "--option", option]) == 2
+        assert field in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse's usage error: --see is not taken for --seed
+        main(["plan", "--scene", "cylinder_2", "--see", "3"])
+    assert "unrecognized arguments: --see 3" in capsys.readouterr().err
 
 
 def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
