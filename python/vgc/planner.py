@@ -445,7 +445,8 @@ def plan(
     seed = int(seed)
     target = scene.target if target is None else target
     if target is None:
-        raise invalid(scene.source or scene.name, "target", "the scene names no target; pass one")
+        problem = "the scene names no target: pass one (plan's target, vgc plan --target)"
+        raise invalid(scene.source or scene.name, "target", problem)
     started = time.perf_counter()
     sampler = GraspSampler(scene, target, scene_gripper(scene), options.grasp)
     joints = list(scene.robot.group(scene.group))

@@ -187,7 +187,8 @@ class Scene:
         if parts:  # a MoveIt object of several primitives
             problem = f"'{object_id}' has {len(parts)} primitives, loaded as {', '.join(parts)}: name one of them"
             raise invalid(self.source or self.name, "target", problem)
-        raise invalid(self.source or self.name, "target", f"unknown object '{object_id}'")
+        known = ", ".join(obj.id for obj in self.objects) or "none"
+        raise invalid(self.source or self.name, "target", f"unknown object '{object_id}' (objects: {known})")
 
     @property
     def joint_names(self) -> list[str]:

@@ -93,6 +93,8 @@ def load_scene(scene, request=None) -> Scene:
         as_path(request, "load_scene", "request")
     if not path.is_file() and str(scene) in builtin_scene_names():
         path = SCENES_DIR / f"{scene}.yaml"
+    if not path.exists() and path.suffix == "" and len(path.parts) == 1:  # a name, not a file
+        raise invalid(path, "scene", f"no such file or built-in scene ({', '.join(builtin_scene_names())})")
     data = read_yaml(path)
     fields = Fields(path)
     data = fields.mapping(data, "document")

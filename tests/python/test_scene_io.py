@@ -138,6 +138,10 @@ def test_malformed_yaml_and_missing_file(tmp_path):
         vgc.load_scene(write(tmp_path, "objects: [1, 2\n  - : :"))
     with pytest.raises(vgc.InvalidInputError, match="no such file"):
         vgc.load_scene(tmp_path / "missing.yaml")
+    with pytest.raises(vgc.InvalidInputError, match="no such file or built-in scene .*box_table"):
+        vgc.load_scene("box_tabel")  # a misspelt name lists the built-in scenes
+    with pytest.raises(vgc.InvalidInputError, match=r"unknown object 'nope' \(objects: table, box_front"):
+        vgc.load_scene("box_table").object("nope")
     with pytest.raises(vgc.InvalidInputError, match="neither"):
         vgc.load_scene(write(tmp_path, {"something": 1}))
     with pytest.raises(vgc.InvalidInputError, match="folder"):
