@@ -624,7 +624,7 @@ def _rrt_connect(query: _Query):
             }
         )
     if not goals:
-        return None, grasp, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
+        return None, None, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
     budget = min(query.options.rrt_time_limit, query.remaining())
     # The paper's baseline: OMPL's RRTConnect, whatever ours' initialisations use.
     options = _rrt_options(
@@ -647,7 +647,7 @@ def _rrt_connect(query: _Query):
     if query.recording is not None:
         query.recording.log_attempt(0, "outer", result.trajectory, result.success, result.cost)
     if not result.success:
-        return None, grasp, result.status, f"RRT-Connect: {result.status}"
+        return None, None, result.status, f"RRT-Connect: {result.status}"
     return np.asarray(result.trajectory), grasp, "solved", ""
 
 

@@ -608,6 +608,7 @@ def test_a_target_beyond_the_arms_reach_fails_at_once(method):
     assert not outside.success and outside.status == "target_out_of_reach"
     assert "far_ball" in outside.message and outside.details["iterations"] == []
     assert not results[-0.01].success and results[-0.01].status != "target_out_of_reach"
+    assert all(result.details["grasp"] is None for result in results.values())  # none was reached
 
 
 @pytest.mark.parametrize("case", ["out of reach", "enclosed"])
