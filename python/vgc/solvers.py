@@ -35,6 +35,18 @@ class PlanResult:
     message: str = ""
     details: dict = field(default_factory=dict)
 
+    @property
+    def joint_names(self) -> list[str]:
+        """The columns of `trajectory`: the scene's planning-group joints."""
+        return self.scene.joint_names
+
+    def __repr__(self) -> str:
+        outcome = f"cost={self.cost:.4g}" if self.success else f"status={self.status!r}"
+        return (
+            f"PlanResult({self.method} on {self.scene.name!r}, seed={self.seed}, success={self.success}, {outcome}, "
+            f"{len(self.trajectory)} waypoints, {self.planning_time_s:.3g} s)"
+        )
+
     def to_json(self) -> dict:
         scene = self.scene
         group = set(scene.joint_names)
@@ -49,7 +61,7 @@ class PlanResult:
             "planning_time_s": float(self.planning_time_s),
             "status": self.status,
             "message": self.message,
-            "joint_names": scene.joint_names,
+            "joint_names": self.joint_names,
             "trajectory": np.asarray(self.trajectory, dtype=float).tolist(),
             "waypoints": int(len(self.trajectory)),
             "fixed_joints": fixed,

@@ -162,6 +162,8 @@ def test_every_baseline_reports_the_same_metrics(shared, method):
     for key in ("success", "cost", "planning_time_s", "trajopt_runs", "grasp", "iterations", "method", "seed"):
         assert key in record
     assert record["method"] == method and record["seed"] == 3
+    assert result.joint_names == record["joint_names"] == scene.joint_names
+    assert repr(result).startswith(f"PlanResult({method} on 'cylinder_2', seed=3, success={result.success}")
     expected_runs = {"rrt_connect": 0, "fixed_goal": 1, "vg_single": 1, "vg_multi": PlannerOptions().multi_grasps}
     assert record["trajopt_runs"] == expected_runs[method]
     if method == "fixed_goal":
