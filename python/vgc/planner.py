@@ -455,7 +455,8 @@ def plan(
     query = _Query(scene, target, options, seed, np.random.default_rng(seed), sampler, started, solver, recording)
     report = scene.start_report()
     if not report["start_valid"]:
-        reason = "outside the joint limits" if not report["start_in_limits"] else "in collision"
+        overlap = _core.describeCollision(scene.collision_model, scene.start)
+        reason = "outside the joint limits" if not report["start_in_limits"] else f"in collision: {overlap}"
         return _finish(query, method, seed, None, None, "invalid_start", f"the start configuration is {reason}")
     out_of_reach = _beyond_reach(scene, joints, link, sampler.object)
     if out_of_reach:

@@ -232,6 +232,7 @@ def test_a_start_in_collision_fails_at_once():
     result = plan(blocked, method="ours")
     assert not result.success and result.status == "invalid_start"
     assert "collision" in result.message and result.planning_time_s < 0.5
+    assert "'block' overlap by" in result.message  # the 2 m block round the base is the deepest
 
 
 @pytest.mark.parametrize(
