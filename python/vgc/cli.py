@@ -66,11 +66,12 @@ def _scene_info(args) -> int:
         f"scene {info['name']} ({info['source']}): robot {info['robot']}, "
         f"group {info['group']}, target {info['target']}"
     )
+    width = max((len(obj["id"]) for obj in info["objects"]), default=0)
     for obj in info["objects"]:
         position = ", ".join(f"{v:.3f}" for v in obj["pose"]["position"])
         quaternion = ", ".join(f"{v:.3f}" for v in obj["pose"]["quaternion_xyzw"])
         dims = ", ".join(f"{v:.3f}" for v in obj["dimensions"])
-        print(f"  {obj['id']:<16} {obj['type']:<8} [{dims}] at ({position}) quaternion_xyzw ({quaternion})")
+        print(f"  {obj['id']:<{width}} {obj['type']:<8} [{dims}] at ({position}) quaternion_xyzw ({quaternion})")
     pair = " vs ".join(info["closest_pair"]) if info["closest_pair"] else "none within cutoff"
     print(f"start_valid: {info['start_valid']}  min clearance: {info['min_clearance']:.4f} m ({pair})")
     return 0
@@ -307,7 +308,12 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()  # a reader that has gone (`| head`) shows here, not as a traceback at exit
+        return code
+    except BrokenPipeError:  # quietly, with the shell's status for SIGPIPE
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except VgcError as error:
         print(f"vgc: error: {error}", file=sys.stderr)
         return 2

@@ -76,6 +76,15 @@ def test_plan_takes_planner_options_and_no_abbreviations(tmp_path, capsys):
     assert "unrecognized arguments: --see 3" in capsys.readouterr().err
 
 
+def test_a_reader_that_goes_away_is_no_error(shared):
+    scene = shared / "mbm" / "fetch" / "cage_fetch" / "scene0001.yaml"
+    command = [sys.executable, "-m", "vgc.cli", "scene", "info", str(scene)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()  # as `| head -1` does once it has its line, long before vgc has imported
+    errors = process.stderr.read()
+    assert process.wait() == 141 and errors == b""  # SIGPIPE's status, and no traceback
+
+
 def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     a_file = tmp_path / "a_file"
     a_file.write_text("")
