@@ -453,10 +453,8 @@ def plan(
     link = scene.robot.linkIndex(sampler.gripper.link)
     solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
     query = _Query(scene, target, options, seed, np.random.default_rng(seed), sampler, started, solver, recording)
-    report = scene.start_report()
-    if not report["start_valid"]:
-        overlap = _core.describeCollision(scene.collision_model, scene.start)
-        reason = "outside the joint limits" if not report["start_in_limits"] else f"in collision: {overlap}"
+    reason = scene.invalidity(scene.start)
+    if reason:
         return _finish(query, method, seed, None, None, "invalid_start", f"the start configuration is {reason}")
     out_of_reach = _beyond_reach(scene, joints, link, sampler.object)
     if out_of_reach:

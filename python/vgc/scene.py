@@ -201,6 +201,14 @@ class Scene:
         world = [_core.WorldObject(o.id, o.shape(), o.pose) for o in self.objects]
         return _core.CollisionModel(self.robot, world)
 
+    def invalidity(self, q: np.ndarray) -> str:
+        """Why the configuration `q` (every joint) is invalid: outside the joint limits, or in
+        collision (naming the deepest overlapping pair); "" when it is valid."""
+        if not self.robot.withinLimits(q, 1e-9):
+            return "outside the joint limits"
+        overlap = _core.describeCollision(self.collision_model, q)
+        return f"in collision: {overlap}" if overlap else ""
+
     def start_report(self, cutoff: float = 2.0) -> dict:
         """Validity of the start: limits, collision and minimum clearance (with the closest pair)."""
         model = self.collision_model

@@ -199,10 +199,8 @@ def _rrt_failure(scene: Scene, joints: list, goal: np.ndarray, status: str) -> s
     q = scene.start.copy()
     if status == "invalid_goal":
         q[joints] = goal
-    name = status.removeprefix("invalid_")
-    overlap = _core.describeCollision(scene.collision_model, q)
-    why = f"in collision: {overlap}" if overlap else "outside the joint limits"
-    return f"{status} (the {name} configuration is {why})"
+    why = scene.invalidity(q)
+    return f"{status} (the {status.removeprefix('invalid_')} configuration is {why})" if why else status
 
 
 def resample(trajectory: np.ndarray, count: int) -> np.ndarray:
