@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <map>
 
+#include "link_pose.hpp"
 #include "vgc/errors.hpp"
 #include "vgc/kinematics.hpp"
 
@@ -20,6 +21,8 @@ namespace vgc {
 namespace {
 
 using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;
+
+const Eigen::Isometry3d kIdentity = Eigen::Isometry3d::Identity();
 
 /// GJK convergence tolerance (m): FCL's default of 1e-6 leaves distances too noisy to
 /// difference for gradients.
@@ -269,13 +272,12 @@ Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vect
 
 std::string describeCollision(const CollisionModel& model, const Eigen::VectorXd& q) {
   const std::vector<SignedDistance> overlaps = model.signedDistances(q, 0.0, false);
-  const auto deepest = std::min_element(overlaps.begin(), overlaps.end(), [](const auto& a, const auto& b) {
-    return a.distance < b.distance;
-  });
+  const auto deepest = std::min_element(overlaps.begin(), overlaps.end(),
+                                        [](const auto& a, const auto& b) { return a.distance < b.distance; });
   if (deepest == overlaps.end()) return "";
   const auto& links = model.robot().links();
-  const std::string other = deepest->object >= 0 ? "'" + model.objects()[deepest->object].id + "'"
-                                                 : links[deepest->other_link].name;
+  const std::string other =
+      deepest->object >= 0 ? "'" + model.objects()[deepest->object].id + "'" : links[deepest->other_link].name;
   char depth[32];
   std::snprintf(depth, sizeof depth, "%.1f", -1e3 * deepest->distance);
   return links[deepest->link].name + " and " + other + " overlap by " + depth + " mm";
@@ -324,6 +326,7 @@ struct CollisionModel::Impl {
   std::vector<int> moving_primitives;  // those some joint moves: no joint moves the others' poses
   bool fixed_part_collides = false;    // a primitive no joint moves overlaps an obstacle
   std::vector<Obstacle> obstacles;
+  Eigen::AlignedBox3d obstacles_box;            // the axis-aligned box holding every obstacle (empty for none)
   std::vector<std::pair<int, int>> self_pairs;  // primitive indices of non-allowed link pairs
   // reach(j, p): how far (m) primitive p can move per unit of joint j (lever arm bound).
   Eigen::MatrixXd reach;
@@ -368,40 +371,106 @@ struct CollisionModel::Impl {
 
   /// inCollision's storage, one per thread, so that a check allocates nothing.
   struct Scratch {
-    std::vector<Eigen::Isometry3d> poses;
+    std::vector<Eigen::Isometry3d> poses;  // link poses
     Placed placed;
+    std::vector<char> link_placed;  // which of `poses` this check has placed so far
+    std::vector<char> is_placed;    // which of `placed`
+    std::vector<int> unplaced;      // a link's ancestors not placed yet
+    /// The pair that decided this thread's last colliding check, tried first in the next one: a
+    /// planner's consecutive checks mostly hit the same pair (states along one motion, samples near
+    /// one obstacle). Set by the model `hint_owner`.
+    const Impl* hint_owner = nullptr;
+    std::size_t hint_primitive = 0;  // with obstacle hint_obstacle,
+    std::size_t hint_obstacle = 0;
+    std::size_t hint_self_pair = kNoSelfPair;  // or this self pair
   };
+  static constexpr std::size_t kNoSelfPair = static_cast<std::size_t>(-1);
+
   /// inCollision. Not inlined there, where the compiler would fetch the thread-local storage's
-  /// address again at each use (a call to __tls_get_addr each, in a shared library).
+  /// address again at each use (a call to __tls_get_addr each, in a shared library). The hint only
+  /// orders the tests, and links and primitives are placed when a test first needs them, so that a
+  /// colliding check stops before placing the others (most of a planner's checks collide).
   [[gnu::noinline]] bool collides(const RobotModel& robot, const Eigen::VectorXd& q, Scratch& scratch) const {
-    linkPoses(robot, q, scratch.poses);
-    place(scratch.poses, scratch.placed);
+    robot.checkConfiguration(q);
     if (fixed_part_collides) return true;
-    const Placed& placed = scratch.placed;
-    for (int i : moving_primitives) {
-      if (primitiveHitsObstacle(placed, i)) return true;
-    }
-    for (const auto& [a, b] : self_pairs) {
-      if (apart(placed, a, b, 0.0)) continue;
-      if ((primitives[a].is_box && primitives[b].is_box) ||
-          collide(*primitives[a].geometry, placed.poses[a], *primitives[b].geometry, placed.poses[b])) {
+    const std::vector<Link>& links = robot.links();
+    scratch.poses.resize(links.size());
+    scratch.link_placed.assign(links.size(), 0);
+    auto placeLinkOnce = [&](int link) {
+      scratch.unplaced.clear();
+      for (int l = link; l >= 0 && !scratch.link_placed[l]; l = links[l].parent) scratch.unplaced.push_back(l);
+      for (auto l = scratch.unplaced.rbegin(); l != scratch.unplaced.rend(); ++l) {
+        const int parent = links[*l].parent;
+        detail::placeLink(links[*l], parent >= 0 ? scratch.poses[parent] : kIdentity, q, scratch.poses[*l]);
+        scratch.link_placed[*l] = 1;
+      }
+    };
+    Placed& placed = scratch.placed;
+    placed.poses.resize(primitives.size());
+    placed.boxes.resize(primitives.size());
+    scratch.is_placed.assign(primitives.size(), 0);
+    auto placeOnce = [&](std::size_t i) {
+      if (scratch.is_placed[i]) return;
+      scratch.is_placed[i] = 1;
+      placeLinkOnce(primitives[i].link);
+      placePrimitive(scratch.poses, i, placed.poses[i]);
+      placed.boxes[i] = boundingBox(placed.poses[i], primitives[i].half_extent);
+    };
+    auto hitsObstacle = [&](std::size_t i, std::size_t k) {
+      placeOnce(i);
+      return overlaps(placed, i, obstacles[k]);
+    };
+    auto hitsSelf = [&](std::size_t s) {
+      placeOnce(self_pairs[s].first);
+      placeOnce(self_pairs[s].second);
+      return overlaps(placed, self_pairs[s].first, self_pairs[s].second);
+    };
+    // Range-checked: a model built where a destroyed one was shares its address.
+    if (scratch.hint_owner == this) {
+      if (scratch.hint_self_pair == kNoSelfPair
+              ? scratch.hint_primitive < primitives.size() && scratch.hint_obstacle < obstacles.size() &&
+                    hitsObstacle(scratch.hint_primitive, scratch.hint_obstacle)
+              : scratch.hint_self_pair < self_pairs.size() && hitsSelf(scratch.hint_self_pair)) {
         return true;
       }
+    }
+    auto remember = [&](std::size_t primitive, std::size_t obstacle, std::size_t self_pair) {
+      scratch.hint_owner = this;
+      scratch.hint_primitive = primitive, scratch.hint_obstacle = obstacle, scratch.hint_self_pair = self_pair;
+      return true;
+    };
+    for (const int i : moving_primitives) {
+      placeOnce(i);
+      if (boxesApart(placed.boxes[i], obstacles_box, 0.0)) continue;  // clear of every obstacle
+      for (std::size_t k = 0; k < obstacles.size(); ++k) {
+        if (overlaps(placed, i, obstacles[k])) return remember(i, k, kNoSelfPair);
+      }
+    }
+    for (std::size_t s = 0; s < self_pairs.size(); ++s) {
+      if (hitsSelf(s)) return remember(0, 0, s);
     }
     return false;
   }
 
-  /// Whether placed primitive i overlaps an obstacle. Past the broad phase, two boxes overlap: its
-  /// separating-axis test is exact for them.
+  /// Whether placed primitive i overlaps an obstacle.
   bool primitiveHitsObstacle(const Placed& placed, std::size_t i) const {
     for (const auto& obstacle : obstacles) {
-      if (apart(placed, i, obstacle, 0.0)) continue;
-      if ((primitives[i].is_box && obstacle.is_box) ||
-          collide(*primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose)) {
-        return true;
-      }
+      if (overlaps(placed, i, obstacle)) return true;
     }
     return false;
+  }
+  /// Whether placed primitive i overlaps `obstacle`. Past the broad phase, two boxes overlap: its
+  /// separating-axis test is exact for them.
+  bool overlaps(const Placed& placed, std::size_t i, const Obstacle& obstacle) const {
+    if (apart(placed, i, obstacle, 0.0)) return false;
+    return (primitives[i].is_box && obstacle.is_box) ||
+           collide(*primitives[i].geometry, placed.poses[i], *obstacle.geometry, obstacle.pose);
+  }
+  /// Whether placed primitives a and b overlap.
+  bool overlaps(const Placed& placed, std::size_t a, std::size_t b) const {
+    if (apart(placed, a, b, 0.0)) return false;
+    return (primitives[a].is_box && primitives[b].is_box) ||
+           collide(*primitives[a].geometry, placed.poses[a], *primitives[b].geometry, placed.poses[b]);
   }
 
   /// Whether the broad phase proves primitive i more than `cutoff` from the obstacle: the gap of
@@ -461,6 +530,8 @@ CollisionModel::CollisionModel(std::shared_ptr<const RobotModel> robot, std::vec
                                 boundingBox(object.pose, halfExtent(object.shape)), halfExtent(object.shape),
                                 object.shape.type == ShapeType::Box});
   }
+  impl_->obstacles_box.setEmpty();
+  for (const auto& obstacle : impl_->obstacles) impl_->obstacles_box.extend(obstacle.box);
   const auto& links = robot_->links();
   for (std::size_t link = 0; link < links.size(); ++link) {
     for (std::size_t k = 0; k < links[link].collision.size(); ++k) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "link_pose.hpp"
 #include "vgc/errors.hpp"
 
 namespace vgc {
@@ -10,39 +11,12 @@ namespace {
 
 const Eigen::Isometry3d kBase = Eigen::Isometry3d::Identity();
 
-// A link's frame: its parent's, moved to the link's origin, turned about (or slid along) the joint
-// axis, which passes through the origin and is given in the parent's frame. Not
-// KDL::Segment::pose: KDL::Joint caches its last rotation in mutable members, a data race when
-// threads share a robot (seen: wrong poses under two threads).
-[[gnu::always_inline]] inline void placeLink(const Link& link, const Eigen::Isometry3d& parent,
-                                             const Eigen::VectorXd& q, Eigen::Isometry3d& pose) {
-  Eigen::Vector3d translation = link.origin_pose.translation();
-  const bool turns = link.joint >= 0 && !link.prismatic;
-  if (link.joint >= 0 && link.prismatic) translation += q[link.joint] * link.axis;
-  pose.translation().noalias() = parent.linear() * translation;
-  pose.translation() += parent.translation();
-  if (turns && link.axis_index >= 0) {
-    // About a coordinate axis only two of the parent's axes mix.
-    const int k1 = (link.axis_index + 1) % 3, k2 = (link.axis_index + 2) % 3;
-    const double c = std::cos(q[link.joint]), s = std::sin(q[link.joint]);
-    pose.linear().col(link.axis_index) = parent.linear().col(link.axis_index);
-    pose.linear().col(k1) = c * parent.linear().col(k1) + s * parent.linear().col(k2);
-    pose.linear().col(k2) = c * parent.linear().col(k2) - s * parent.linear().col(k1);
-  } else if (turns) {
-    pose.linear().noalias() = parent.linear() * Eigen::AngleAxisd(q[link.joint], link.axis).toRotationMatrix();
-  } else {
-    pose.linear() = parent.linear();
-  }
-  if (link.origin_rotated) pose.linear() = pose.linear() * link.origin_pose.linear();
-  pose.makeAffine();
-}
-
 // Places `link` after its ancestors (root first).
 void placeWithAncestors(const std::vector<Link>& links, int link, const Eigen::VectorXd& q,
                         std::vector<Eigen::Isometry3d>& poses) {
   const int parent = links[link].parent;
   if (parent >= 0) placeWithAncestors(links, parent, q, poses);
-  placeLink(links[link], parent >= 0 ? poses[parent] : kBase, q, poses[link]);
+  detail::placeLink(links[link], parent >= 0 ? poses[parent] : kBase, q, poses[link]);
 }
 
 }  // namespace
@@ -52,7 +26,7 @@ void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Ei
   const auto& links = robot.links();
   poses.resize(links.size());
   for (std::size_t i = 0; i < links.size(); ++i) {
-    placeLink(links[i], links[i].parent >= 0 ? poses[links[i].parent] : kBase, q, poses[i]);
+    detail::placeLink(links[i], links[i].parent >= 0 ? poses[links[i].parent] : kBase, q, poses[i]);
   }
 }
 

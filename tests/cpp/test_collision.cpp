@@ -319,6 +319,51 @@ TEST(CollisionModel, CollidesExactlyWhereASignedDistanceIsNegative) {
   EXPECT_GE(others, 20);
 }
 
+TEST(CollisionModel, AVerdictDoesNotDependOnTheChecksBeforeIt) {
+  // inCollision tries the pair of its thread's last collision first and places links as its tests
+  // reach them. Small steps along motions make runs of collisions with the same and with other
+  // pairs, and two models take turns on one thread: each verdict must still be the signed
+  // distances' (a negative one somewhere), whatever was checked before.
+  const auto robot = test::fetch();
+  WorldObject board{"board", Shape::box(0.5, 0.9, 0.03), Eigen::Isometry3d::Identity()};
+  board.pose.translation() = Eigen::Vector3d(0.7, 0.0, 0.9);
+  WorldObject post{"post", Shape::cylinder(0.05, 1.6), Eigen::Isometry3d::Identity()};
+  post.pose.translation() = Eigen::Vector3d(0.5, -0.3, 0.8);
+  WorldObject ball{"ball", Shape::sphere(0.1), Eigen::Isometry3d::Identity()};
+  ball.pose.translation() = Eigen::Vector3d(0.4, 0.4, 1.1);
+  const CollisionModel three(robot, {board, post, ball});
+  const CollisionModel one(robot, {ball});
+  auto penetrates = [](const CollisionModel& model, const Eigen::VectorXd& q, bool& grazing) {
+    bool negative = false;
+    for (const auto& entry : model.signedDistances(q, 0.0, false)) {
+      grazing |= std::abs(entry.distance) < 1e-9;
+      negative |= entry.distance < 0.0;
+    }
+    return negative;
+  };
+  std::mt19937_64 generator(12);
+  int runs_of_collisions = 0, switches = 0;
+  bool last_collided = false;
+  for (int motion = 0; motion < 40; ++motion) {
+    const Eigen::VectorXd from = test::randomConfiguration(*robot, generator);
+    const Eigen::VectorXd to = test::randomConfiguration(*robot, generator);
+    for (int step = 0; step <= 20; ++step) {
+      const Eigen::VectorXd q = from + (to - from) * (step / 20.0);
+      const CollisionModel& model = (step % 7 == 6) ? one : three;
+      bool grazing = false;
+      const bool truth = penetrates(model, q, grazing);
+      if (grazing) continue;
+      const bool verdict = model.inCollision(q);
+      EXPECT_EQ(verdict, truth) << "motion " << motion << " step " << step;
+      runs_of_collisions += verdict && last_collided;
+      switches += &model == &one;
+      last_collided = verdict;
+    }
+  }
+  EXPECT_GE(runs_of_collisions, 100);  // consecutive collisions, where the remembered pair is tried
+  EXPECT_GE(switches, 40);
+}
+
 TEST(CollisionModel, AnObstacleInTheFixedBaseCollidesAtEveryConfiguration) {
   // No joint moves the base, so its verdict against the world is decided once, at construction.
   const auto robot = test::fetch();

@@ -12,15 +12,15 @@ namespace vgc {
 
 /// @brief Options of solveIk.
 struct IkOptions {
-  int max_solutions = 4;                ///< Stop once this many distinct solutions are found.
-  int max_attempts = 64;                ///< Attempts: the first from the seed configuration, the rest random.
+  int max_solutions = 4;                   ///< Stop once this many distinct solutions are found.
+  int max_attempts = 64;                   ///< Attempts: the first from the seed configuration, the rest random.
   int max_attempts_without_solution = 16;  ///< Give up after this many attempts while none has found a solution.
-  int max_iterations = 200;             ///< Damped least-squares iterations per attempt.
-  double position_tolerance = 1e-5;     ///< Accepted position error (m).
-  double orientation_tolerance = 1e-4;  ///< Accepted rotation error (rad).
-  double distinct_tolerance = 1e-2;     ///< Solutions whose joints all differ by less (rad or m) are one.
-  double time_limit = 1.0;              ///< Wall-clock budget (s).
-  std::uint64_t seed = 0;               ///< Seed of the restart generator; equal seeds give equal results.
+  int max_iterations = 200;                ///< Damped least-squares iterations per attempt.
+  double position_tolerance = 1e-5;        ///< Accepted position error (m).
+  double orientation_tolerance = 1e-4;     ///< Accepted rotation error (rad).
+  double distinct_tolerance = 1e-2;        ///< Solutions whose joints all differ by less (rad or m) are one.
+  double time_limit = 1.0;                 ///< Wall-clock budget (s).
+  std::uint64_t seed = 0;                  ///< Seed of the restart generator; equal seeds give equal results.
 };
 
 /// @brief What solveIk found.
