@@ -550,6 +550,10 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   if (!segments_certified && !failed_in_time) check = checkTrajectory(model, full);
   result.dense_check_passed = check.valid;
   result.success = result.constraint_violation <= tolerance && check.valid;
+  // An SQP that converged to a point the tolerance or the dense check rejects has failed: say which.
+  if (!result.success && result.status == "converged") {
+    result.status = result.constraint_violation > tolerance ? "violation_above_tolerance" : "dense_check_failed";
+  }
   if (!result.success) {
     result.message = !check.valid && !failed_in_time
                          ? "dense check: " + check.reason

@@ -255,7 +255,7 @@ TEST(TrajOpt, APenaltyThatLeavesACollisionEndsTheCallUnlessDenserSamplesAreAsked
   EXPECT_GT(without.collision_violation, 1e-3);
   // The rounds of denser samples cost SQP iterations of their own; without them the call ends there.
   EXPECT_LT(without.iterations, with_rounds.iterations);
-  EXPECT_EQ(without.status, "converged");
+  EXPECT_EQ(without.status, "violation_above_tolerance");
 }
 
 TEST(TrajOpt, ACallTheTimeLimitEndsSaysSo) {

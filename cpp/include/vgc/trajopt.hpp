@@ -65,7 +65,8 @@ struct TrajOptOptions {
 /// @brief What solveTrajOpt found. Violations are maxima over the whole trajectory.
 struct TrajOptResult {
   bool success = false;                 ///< Violations within the tolerance and the dense check passed.
-  std::string status;                   ///< converged, max_iterations, time_limit, or why the call stopped.
+  std::string status;  ///< converged; max_iterations or time_limit; violation_above_tolerance or dense_check_failed
+                       ///< (converged to a point that fails); or why the call stopped before optimising.
   std::string message;                  ///< Why it failed (empty on success).
   Eigen::MatrixXd trajectory;           ///< N x joints, group order; row 0 is the start.
   double cost = 0.0;                    ///< trajectoryCost with unit weights.
