@@ -10,14 +10,37 @@
 namespace vgc {
 namespace {
 
-/// Keeps a configuration inside the joint limits. A continuous joint takes instead the angle
-/// equivalent to its value that is nearest its value in `seed`: a trajectory from the seed then
-/// turns it at most half a turn, not up to a whole one.
-void project(const RobotModel& robot, const std::vector<int>& joints, const Eigen::VectorXd& seed, Eigen::VectorXd& q) {
+/// A revolute joint whose limits span a full turn but for this much (rad) turns like a continuous one
+/// within them: MotionBenchMaker's Fetch bounds its rolls at +-3.14159, 5e-6 short of a turn.
+constexpr double kFullTurnSlack = 1e-3;
+
+bool turnsFully(const Joint& joint) {
+  return joint.type == JointType::Continuous ||
+         (joint.type == JointType::Revolute && joint.upper - joint.lower >= 2.0 * M_PI - kFullTurnSlack);
+}
+
+/// Keeps a configuration inside the joint limits, but for joints that turn a full turn: those
+/// take the angle equivalent to their value that is nearest their value in `seed`, so that a
+/// trajectory from the seed turns them at most half a turn, not up to a whole one. For a revolute
+/// one that angle may lie beyond its limits (see withinLimits). With `clamp_all`, every joint is
+/// clamped to its limits.
+void project(const RobotModel& robot, const std::vector<int>& joints, const Eigen::VectorXd& seed, Eigen::VectorXd& q,
+             bool clamp_all = false) {
   for (int joint : joints) {
     const Joint& info = robot.joints()[joint];
-    q[joint] = info.type == JointType::Continuous ? seed[joint] + std::remainder(q[joint] - seed[joint], 2.0 * M_PI)
-                                                  : std::clamp(q[joint], info.lower, info.upper);
+    q[joint] = turnsFully(info) && !clamp_all ? seed[joint] + std::remainder(q[joint] - seed[joint], 2.0 * M_PI)
+                                              : std::clamp(q[joint], info.lower, info.upper);
+  }
+}
+
+/// Turns each full-turn revolute joint of `q` beyond its limits by whole turns into them (the same
+/// pose), clamping what falls in the sliver a limit pair leaves short of a turn.
+void turnIntoLimits(const RobotModel& robot, const std::vector<int>& joints, Eigen::VectorXd& q) {
+  for (int joint : joints) {
+    const Joint& info = robot.joints()[joint];
+    if (q[joint] > info.upper) q[joint] -= 2.0 * M_PI;
+    if (q[joint] < info.lower) q[joint] += 2.0 * M_PI;
+    q[joint] = std::clamp(q[joint], info.lower, info.upper);
   }
 }
 
@@ -123,37 +146,58 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
         q[joint] = std::uniform_real_distribution<double>(lower, upper)(generator);
       }
     }
-    project(robot, joints, seed_configuration, q);
-    linkPosesTo(robot, q, link, poses);
-    double damping = 1e-3;
-    for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
-      ++result.iterations;
-      const Eigen::Matrix<double, 6, 1> error = poseError(poses[link], target);
-      if (error.head<3>().norm() < options.position_tolerance &&
-          error.tail<3>().norm() < options.orientation_tolerance) {
-        if (isDistinct(result.solutions, q, options.distinct_tolerance)) result.solutions.push_back(q);
-        break;
+    // Levenberg-Marquardt from q: accept a step only if it reduces the error, else damp harder.
+    auto descend = [&](bool clamp_all) {
+      project(robot, joints, seed_configuration, q, clamp_all);
+      linkPosesTo(robot, q, link, poses);
+      double damping = 1e-3;
+      for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
+        ++result.iterations;
+        const Eigen::Matrix<double, 6, 1> error = poseError(poses[link], target);
+        if (error.head<3>().norm() < options.position_tolerance &&
+            error.tail<3>().norm() < options.orientation_tolerance) {
+          return true;
+        }
+        const Jacobian full = pointJacobian(robot, poses, link, poses[link].translation());
+        for (int k = 0; k < m; ++k) j.col(k) = full.col(joints[k]);
+        normal.noalias() = j * j.transpose();
+        normal.diagonal().array() += damping;
+        step.noalias() = j.transpose() * normal_ldlt.compute(normal).solve(error);
+        candidate = q;
+        for (int k = 0; k < m; ++k) candidate[joints[k]] += step[k];
+        project(robot, joints, seed_configuration, candidate, clamp_all);
+        linkPosesTo(robot, candidate, link, candidate_poses);
+        const double candidate_error = poseError(candidate_poses[link], target).norm();
+        if (candidate_error < error.norm()) {
+          q.swap(candidate);
+          poses.swap(candidate_poses);
+          damping = std::max(damping * 0.3, 1e-9);
+        } else {
+          damping *= 10.0;
+          if (damping > 1e3) break;
+        }
       }
-      const Jacobian full = pointJacobian(robot, poses, link, poses[link].translation());
-      for (int k = 0; k < m; ++k) j.col(k) = full.col(joints[k]);
-      // Levenberg-Marquardt: accept a step only if it reduces the error, else damp harder.
-      normal.noalias() = j * j.transpose();
-      normal.diagonal().array() += damping;
-      step.noalias() = j.transpose() * normal_ldlt.compute(normal).solve(error);
-      candidate = q;
-      for (int k = 0; k < m; ++k) candidate[joints[k]] += step[k];
-      project(robot, joints, seed_configuration, candidate);
-      linkPosesTo(robot, candidate, link, candidate_poses);
-      const double candidate_error = poseError(candidate_poses[link], target).norm();
-      if (candidate_error < error.norm()) {
-        q.swap(candidate);
-        poses.swap(candidate_poses);
-        damping = std::max(damping * 0.3, 1e-9);
-      } else {
-        damping *= 10.0;
-        if (damping > 1e3) break;
+      return false;
+    };
+    // Full-turn joints search as if continuous: clamped at a limit, a search stops there (with
+    // random restarts most solutions then had a Fetch roll pinned at +-pi). A solution beyond a
+    // limit descends again with every joint clamped, the other joints taking up the turn it loses,
+    // and failing that turns by a whole turn into its limits (the same pose, the long way round).
+    auto inLimits = [&] {
+      for (int joint : joints) {
+        if (q[joint] < robot.joints()[joint].lower || q[joint] > robot.joints()[joint].upper) return false;
+      }
+      return true;
+    };
+    if (!descend(false)) continue;
+    if (!inLimits()) {
+      const Eigen::VectorXd beyond = q;
+      if (!descend(true) || !inLimits()) {
+        q = beyond;
+        turnIntoLimits(robot, joints, q);
       }
     }
+    if (isDistinct(result.solutions, q, options.distinct_tolerance)) result.solutions.push_back(q);
     if (static_cast<int>(result.solutions.size()) >= options.max_solutions) break;
   }
   result.solve_time = elapsed();

@@ -199,8 +199,14 @@ def _joint_state(joint_state: dict, fields: Fields, field: str) -> dict[str, flo
     return values
 
 
+# How far (rad or m) a joint value read from a file may pass a limit, to be moved onto it:
+# MotionBenchMaker writes +-pi for Fetch's rolls, whose limits are +-3.14159.
+LIMIT_SLACK = 1e-5
+
+
 def joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fields, field: str) -> np.ndarray:
-    """`base` with `values` applied; joints fixed in the model or passive are ignored; limits checked."""
+    """`base` with `values` applied; joints fixed in the model or passive are ignored; limits checked
+    (a value within LIMIT_SLACK beyond a limit is moved onto it)."""
     q = np.array(base, dtype=float)
     movable = {j.name: i for i, j in enumerate(robot.joints)}
     for name, value in values.items():
@@ -209,8 +215,9 @@ def joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fiel
         if name in movable:
             q[movable[name]] = value
     for i, joint in enumerate(robot.joints):
-        if not joint.lower - 1e-9 <= q[i] <= joint.upper + 1e-9:
+        if not joint.lower - LIMIT_SLACK <= q[i] <= joint.upper + LIMIT_SLACK:
             raise fields.error(f"{field}.{joint.name}", f"{q[i]} is outside the limits [{joint.lower}, {joint.upper}]")
+        q[i] = min(max(q[i], joint.lower), joint.upper)
     return q
 
 

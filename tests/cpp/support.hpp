@@ -1,8 +1,11 @@
 #pragma once
 // Shared helpers of the C++ tests: the shipped Fetch model and random configurations.
 
+#include <fstream>
 #include <memory>
 #include <random>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "vgc/robot_model.hpp"
@@ -12,6 +15,28 @@ namespace vgc::test {
 inline std::shared_ptr<const RobotModel> fetch() {
   static auto robot = std::make_shared<const RobotModel>(
       RobotModel::fromFiles(VGC_DATA_DIR "/fetch/fetch.urdf", VGC_DATA_DIR "/fetch/fetch.srdf"));
+  return robot;
+}
+
+/// The shipped Fetch with its three roll joints continuous, as on the physical robot (the shipped
+/// model keeps the reference's +-3.14159 limits): for what vgc does with continuous joints.
+inline std::shared_ptr<const RobotModel> fetchWithTurningRolls() {
+  static auto robot = [] {
+    std::ifstream file(VGC_DATA_DIR "/fetch/fetch.urdf");
+    std::stringstream text;
+    text << file.rdbuf();
+    std::string urdf = text.str();
+    for (const std::string roll : {"upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"}) {
+      const std::string revolute = "<joint name=\"" + roll + "\" type=\"revolute\">";
+      const std::size_t at = urdf.find(revolute);
+      if (at == std::string::npos) throw std::runtime_error("no revolute " + roll + " in the shipped URDF");
+      urdf.replace(at, revolute.size(), "<joint name=\"" + roll + "\" type=\"continuous\">");
+    }
+    std::ifstream srdf_file(VGC_DATA_DIR "/fetch/fetch.srdf");
+    std::stringstream srdf;
+    srdf << srdf_file.rdbuf();
+    return std::make_shared<const RobotModel>(RobotModel::fromUrdf(urdf, srdf.str(), "fetch with turning rolls"));
+  }();
   return robot;
 }
 

@@ -36,7 +36,7 @@ TEST(InverseKinematics, ReachesReachablePosesWithinLimitsAndDistinct) {
 }
 
 TEST(InverseKinematics, ContinuousJointsTakeTheAngleNearestTheSeed) {
-  const auto robot = test::fetch();
+  const auto robot = test::fetchWithTurningRolls();
   const int gripper = robot->linkIndex("gripper_link");
   const auto& joints = robot->group("arm_with_torso");
   std::mt19937_64 generator(7);
@@ -63,8 +63,54 @@ TEST(InverseKinematics, ContinuousJointsTakeTheAngleNearestTheSeed) {
   EXPECT_GT(continuous_checked, 0);
 }
 
-TEST(InverseKinematics, AWristHalfATurnOverGoesTheShortWay) {
+TEST(InverseKinematics, RollsLimitedToAFullTurnTurnWithinTheirLimits) {
+  // The shipped Fetch bounds its rolls at +-3.14159. A search that clamps them there stops at the
+  // limit (most solutions then had a roll pinned at +-pi), so they search as continuous joints,
+  // and only a solution beyond a limit is brought back within. Where none is, the solutions are
+  // those of the same Fetch with continuous rolls.
   const auto robot = test::fetch();
+  const auto turning = test::fetchWithTurningRolls();
+  const int gripper = robot->linkIndex("gripper_link");
+  const auto& joints = robot->group("arm_with_torso");
+  std::mt19937_64 generator(11);
+  IkOptions options;
+  options.time_limit = 60.0;  // the attempt count bounds the work
+  int solutions = 0, as_if_continuous = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    Eigen::VectorXd seed = test::randomConfiguration(*robot, generator);
+    // Odd trials seed the rolls near 0, where a continuous roll's angles nearest the seed (within
+    // half a turn of it) mostly lie within +-3.14159 too.
+    if (trial % 2) {
+      for (const char* roll : {"upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"}) {
+        seed[robot->jointIndex(roll)] = std::uniform_real_distribution<double>(-0.3, 0.3)(generator);
+      }
+    }
+    const Eigen::Isometry3d target = linkPose(*robot, test::randomConfiguration(*robot, generator), gripper);
+    const IkResult limited = solveIk(*robot, joints, gripper, target, seed, options);
+    const IkResult free = solveIk(*turning, joints, gripper, target, seed, options);
+    ASSERT_TRUE(limited.success()) << "trial " << trial;
+    for (const auto& q : limited.solutions) {
+      ++solutions;
+      EXPECT_TRUE(robot->withinLimits(q)) << "trial " << trial;
+      EXPECT_LT(poseError(linkPose(*robot, q, gripper), target).head<3>().norm(), options.position_tolerance);
+    }
+    // Where no solution of the turning model leaves the limits, the searches find the same ones.
+    bool inside = true;
+    for (const auto& q : free.solutions) inside &= robot->withinLimits(q);
+    if (!inside) continue;
+    ++as_if_continuous;
+    ASSERT_EQ(free.solutions.size(), limited.solutions.size()) << "trial " << trial;
+    for (std::size_t k = 0; k < free.solutions.size(); ++k) {
+      // The restarts' ranges differ by 5e-6, so the searches end a little apart.
+      EXPECT_LT((free.solutions[k] - limited.solutions[k]).cwiseAbs().maxCoeff(), 1e-3) << "trial " << trial;
+    }
+  }
+  EXPECT_GE(solutions, 24);
+  EXPECT_GE(as_if_continuous, 3);
+}
+
+TEST(InverseKinematics, AWristHalfATurnOverGoesTheShortWay) {
+  const auto robot = test::fetchWithTurningRolls();
   const int gripper = robot->linkIndex("gripper_link");
   const int wrist = robot->jointIndex("wrist_roll_joint");
   Eigen::VectorXd seed = robot->namedConfiguration("ready");

@@ -32,7 +32,11 @@ TEST(RobotModel, FetchJointsGroupsAndNamedConfigurations) {
   EXPECT_EQ(robot->group("arm_with_torso").size(), 8u);
   EXPECT_EQ(robot->joints()[robot->jointIndex("torso_lift_joint")].type, JointType::Prismatic);
   for (const char* roll : {"upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"}) {
-    EXPECT_EQ(robot->joints()[robot->jointIndex(roll)].type, JointType::Continuous) << roll;
+    // MotionBenchMaker's Fetch bounds the rolls (the physical robot's turn without end).
+    const Joint& joint = robot->joints()[robot->jointIndex(roll)];
+    EXPECT_EQ(joint.type, JointType::Revolute) << roll;
+    EXPECT_EQ(joint.lower, -3.14159) << roll;
+    EXPECT_EQ(joint.upper, 3.14159) << roll;
   }
   EXPECT_NO_THROW(robot->linkIndex("gripper_link"));
   const Eigen::VectorXd tuck = robot->namedConfiguration("tuck");
@@ -90,7 +94,8 @@ TEST(RobotModel, HostileInputRaisesInsteadOfCrashing) {
   EXPECT_THROW(robot->chain(1000000), InvalidInput);                   // read past the end (segfault)
   EXPECT_THROW(robot->withinLimits(Eigen::VectorXd()), InvalidInput);  // read an empty vector (segfault)
   EXPECT_FALSE(robot->withinLimits(Eigen::VectorXd::Constant(robot->dof(), NAN)));
-  EXPECT_FALSE(robot->withinLimits(Eigen::VectorXd::Constant(robot->dof(), INFINITY)));  // continuous joints too
+  EXPECT_FALSE(robot->withinLimits(Eigen::VectorXd::Constant(robot->dof(), INFINITY)));
+  EXPECT_FALSE(test::fetchWithTurningRolls()->withinLimits(Eigen::VectorXd::Constant(robot->dof(), INFINITY)));
   EXPECT_THROW(robot->isCollisionAllowed(-1, 0), InvalidInput);
   EXPECT_THROW(robot->checkConfiguration(Eigen::VectorXd::Constant(robot->dof(), 1e300)), InvalidInput);
   // A chain of links deeper than the stack allowed (addLink recursed) and quadratic cycle checks.

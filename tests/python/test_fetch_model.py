@@ -81,7 +81,20 @@ def test_primitives_enclose_every_reference_mesh_vertex(shared, fetch):
     assert checked > 1000
 
 
-def test_groups_named_configurations_and_continuous_rolls(fetch):
+def test_joint_types_and_limits_are_the_reference_urdfs(shared, fetch):
+    """Every movable joint keeps the reference's type and limits: the roll joints too, which the
+    reference (MotionBenchMaker's Fetch) bounds at +-3.14159, so no answer turns them further."""
+    root = ET.parse(shared / "fetch" / "fetch.urdf").getroot()
+    reference = {j.get("name"): j for j in root.findall("joint") if j.get("type") != "fixed"}
+    for index, joint in enumerate(fetch.joints):
+        expected = reference[joint.name]
+        assert joint.type.name.lower() == expected.get("type"), joint.name
+        limit = expected.find("limit")
+        assert fetch.lowerLimits()[index] == float(limit.get("lower")), joint.name
+        assert fetch.upperLimits()[index] == float(limit.get("upper")), joint.name
+
+
+def test_groups_and_named_configurations(fetch):
     assert len(fetch.group("arm")) == 7
     assert len(fetch.group("arm_with_torso")) == 8
     tuck = fetch.namedConfiguration("tuck")
@@ -97,8 +110,6 @@ def test_groups_named_configurations_and_continuous_rolls(fetch):
     }
     for name, value in expected.items():
         assert tuck[fetch.jointIndex(name)] == pytest.approx(value)
-    for name in ("upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"):
-        assert fetch.joints[fetch.jointIndex(name)].type == _core.JointType.Continuous
 
 
 def test_named_configurations_are_collision_free(fetch):

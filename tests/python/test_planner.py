@@ -16,7 +16,9 @@ from vgc import _core
 from vgc.grasps import GraspOptions, GraspSampler, scene_gripper
 from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, _PriorityPool, collision_free_ik, plan, planner_options
 from vgc.recording import Recording
+from vgc.robot import FETCH_DIR
 from vgc.scene import SceneObject
+from vgc.scene_io import SCENES_DIR
 
 SCENES = ("box_shelf", "box_table", "cylinder_1", "cylinder_2")
 
@@ -475,12 +477,12 @@ def test_a_window_restarted_by_the_fallback_gives_the_serial_answer():
     again from an RRT-Connect path, as it does when the iterations run one after the other."""
     scene = vgc.load_scene("box_shelf")
     options = {"rrt_fallback": 1, "max_iterations": 3}
-    serial = plan(scene, method="ours", seed=2, options=planner_options(**options))
+    serial = plan(scene, method="ours", seed=15, options=planner_options(**options))
     outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
     assert [r["s_thres"] for r in outer[1:]] == [2, 2] and outer[1]["horizon"] == outer[2]["horizon"]
     assert not outer[1]["success"] and outer[1]["initial"] == "straight"
     assert outer[2]["initial"] == "rrt_connect"
-    parallel = plan(scene, method="ours", seed=2, options=planner_options(**options, workers=2))
+    parallel = plan(scene, method="ours", seed=15, options=planner_options(**options, workers=2))
     assert np.array_equal(np.asarray(serial.trajectory), np.asarray(parallel.trajectory))
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
     assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
@@ -679,13 +681,32 @@ def test_no_method_reports_an_invalid_success_on_many_random_scenes(shared, tmp_
     assert validity_sweep(shared, tmp_path, kinds_and_seeds) >= 20
 
 
-def test_rrt_connect_goals_take_continuous_joints_in_its_sampling_box():
-    """Box Shelf starts with the forearm roll at 1.85: IK turns continuous joints the short way from
-    there, and RRT-Connect's goals take the equivalent angles in [-pi, pi], where it samples."""
-    scene = vgc.load_scene("box_shelf")
+def test_the_package_plans_as_its_planner_module():
+    """vgc.plan, vgc.planner_options and vgc.PlanResult are the planner's own, at the package's top."""
+    scene = vgc.load_scene("cylinder_2")
+    options = vgc.planner_options(max_iterations=3)
+    ours, planners = vgc.plan(scene, seed=4, options=options), plan(scene, seed=4, options=options)
+    assert isinstance(ours, vgc.PlanResult) and ours.success
+    assert (ours.cost, ours.details["grasp"]) == (planners.cost, planners.details["grasp"])
+
+
+def test_rrt_connect_goals_take_continuous_joints_in_its_sampling_box(tmp_path):
+    """Box Shelf with a Fetch whose rolls turn without end (the physical robot; the shipped model
+    keeps the reference's limits) starts with the forearm roll at 1.85: IK turns continuous joints
+    the short way from there, and RRT-Connect's goals take the equivalent angles in [-pi, pi],
+    where it samples."""
+    urdf = (FETCH_DIR / "fetch.urdf").read_text()
+    for roll in ("upperarm_roll_joint", "forearm_roll_joint", "wrist_roll_joint"):
+        urdf = urdf.replace(f'<joint name="{roll}" type="revolute">', f'<joint name="{roll}" type="continuous">')
+    (tmp_path / "fetch.urdf").write_text(urdf)
+    text = (SCENES_DIR / "box_shelf.yaml").read_text()
+    robot = f"robot: {{urdf: {tmp_path / 'fetch.urdf'}, srdf: {FETCH_DIR / 'fetch.srdf'}}}"
+    (tmp_path / "box_shelf.yaml").write_text(text.replace("robot: fetch", robot, 1))
+    scene = vgc.load_scene(tmp_path / "box_shelf.yaml")
     joints = list(scene.robot.group(scene.group))
     link = scene.robot.linkIndex("gripper_link")
     continuous = [k for k, j in enumerate(joints) if scene.robot.joints[j].type == _core.JointType.Continuous]
+    assert len(continuous) == 3
     sampler = GraspSampler(scene, scene.target, scene_gripper(scene), GraspOptions())
     rng = np.random.default_rng(0)
     found = 0

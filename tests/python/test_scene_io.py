@@ -121,6 +121,19 @@ def test_a_fixed_grasp_the_sampler_could_draw_loads(tmp_path):
     assert scene.fixed_grasp == {**grasp, "alpha": 0.0}
 
 
+def test_a_joint_value_a_hair_past_its_limit_is_moved_onto_it(tmp_path, fetch):
+    """MotionBenchMaker writes pi for Fetch's rolls, limited at 3.14159: such a value is taken at the
+    limit, one a millimetre of a radian past it is an error naming the joint."""
+    wrist = fetch.jointIndex("wrist_roll_joint")
+    data = {**base_scene(), "start": {"wrist_roll_joint": float(np.pi)}}
+    scene = vgc.load_scene(write(tmp_path, data))
+    assert scene.start[wrist] == fetch.upperLimits()[wrist] == 3.14159
+    data["start"] = {"wrist_roll_joint": 3.14259}
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        vgc.load_scene(write(tmp_path, data))
+    assert caught.value.field == "start.wrist_roll_joint"
+
+
 @pytest.mark.parametrize(("mutate", "field"), BAD_SCENES)
 def test_bad_scene_names_file_and_field(tmp_path, mutate, field):
     data = base_scene()

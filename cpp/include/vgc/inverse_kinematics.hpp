@@ -52,8 +52,10 @@ ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int
 ///
 /// Joints outside `joints` keep their values from `seed_configuration`, which also starts the
 /// first attempt. A continuous joint's value is the angle nearest its value in
-/// `seed_configuration` (within pi of it), so a trajectory from there turns it the short way. A
-/// target outside reachBall (by more than the position tolerance) fails at once.
+/// `seed_configuration` (within pi of it), so a trajectory from there turns it the short way; a
+/// revolute joint whose limits span a full turn (Fetch's rolls, +-3.14159) takes the nearest such
+/// angle within its limits. A target outside reachBall (by more than the position tolerance) fails
+/// at once.
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options = {});
 

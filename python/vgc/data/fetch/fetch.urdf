@@ -101,13 +101,13 @@
       </geometry>
     </collision>
   </link>
-  <joint name="upperarm_roll_joint" type="continuous">
+  <joint name="upperarm_roll_joint" type="revolute">
     <origin rpy="0 0 0" xyz="0.219 0 0" />
     <parent link="shoulder_lift_link" />
     <child link="upperarm_roll_link" />
     <axis xyz="1 0 0" />
     <dynamics damping="5.0" />
-    <limit effort="76.94" velocity="1.571" />
+    <limit effort="76.94" velocity="1.571" lower="-3.14159" upper="3.14159" />
   </joint>
   <link name="elbow_flex_link">
     <collision name="elbow_flex_link_box_0">
@@ -139,13 +139,13 @@
       </geometry>
     </collision>
   </link>
-  <joint name="forearm_roll_joint" type="continuous">
+  <joint name="forearm_roll_joint" type="revolute">
     <origin rpy="0 0 0" xyz="0.197 0 0" />
     <parent link="elbow_flex_link" />
     <child link="forearm_roll_link" />
     <axis xyz="1 0 0" />
     <dynamics damping="5.0" />
-    <limit effort="29.35" velocity="1.571" />
+    <limit effort="29.35" velocity="1.571" lower="-3.14159" upper="3.14159" />
   </joint>
   <link name="wrist_flex_link">
     <collision name="wrist_flex_link_box_0">
@@ -171,12 +171,12 @@
       </geometry>
     </collision>
   </link>
-  <joint name="wrist_roll_joint" type="continuous">
+  <joint name="wrist_roll_joint" type="revolute">
     <origin rpy="0 0 0" xyz="0.1385 0 0" />
     <parent link="wrist_flex_link" />
     <child link="wrist_roll_link" />
     <axis xyz="1 0 0" />
-    <limit effort="7.36" velocity="2.268" />
+    <limit effort="7.36" velocity="2.268" lower="-3.14159" upper="3.14159" />
     <dynamics damping="5.0" />
   </joint>
   <link name="gripper_link">
