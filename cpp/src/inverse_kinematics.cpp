@@ -22,8 +22,8 @@ bool turnsFully(const Joint& joint) {
 /// Keeps a configuration inside the joint limits, but for joints that turn a full turn: those
 /// take the angle equivalent to their value that is nearest their value in `seed`, so that a
 /// trajectory from the seed turns them at most half a turn, not up to a whole one. For a revolute
-/// one that angle may lie beyond its limits (see withinLimits). With `clamp_all`, every joint is
-/// clamped to its limits.
+/// one that angle may lie beyond its limits (solveIk brings such a solution back within). With
+/// `clamp_all`, every joint is clamped to its limits.
 void project(const RobotModel& robot, const std::vector<int>& joints, const Eigen::VectorXd& seed, Eigen::VectorXd& q,
              bool clamp_all = false) {
   for (int joint : joints) {
@@ -33,8 +33,9 @@ void project(const RobotModel& robot, const std::vector<int>& joints, const Eige
   }
 }
 
-/// Turns each full-turn revolute joint of `q` beyond its limits by whole turns into them (the same
-/// pose), clamping what falls in the sliver a limit pair leaves short of a turn.
+/// Turns each joint of `q` beyond its limits by a whole turn into them (the same pose), clamping what
+/// falls in the sliver a limit pair leaves short of a turn. After project, only full-turn revolute
+/// joints can be beyond, by less than a turn.
 void turnIntoLimits(const RobotModel& robot, const std::vector<int>& joints, Eigen::VectorXd& q) {
   for (int joint : joints) {
     const Joint& info = robot.joints()[joint];
