@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace ob = ompl::base;
@@ -53,6 +55,7 @@ void DynamicDomainRRTConnect::clear() {
   ob::Planner::clear();
   sampler_.reset();
   freeMemory();
+  start_meet_ = goal_meet_ = nullptr;
 }
 
 DynamicDomainRRTConnect::Motion* DynamicDomainRRTConnect::addMotion(Tree& tree, const ob::State* state,
@@ -84,6 +87,56 @@ bool DynamicDomainRRTConnect::connect(Tree& tree, const ob::State* target, ob::S
   return arrived;
 }
 
+bool DynamicDomainRRTConnect::certifyPath(Motion* start_meet, Motion* goal_meet) {
+  bool certified = true;
+  for (auto [tree, meet] : {std::pair{&start_tree_, start_meet}, std::pair{&goal_tree_, goal_meet}}) {
+    std::vector<Motion*> edges;  // each node with an edge to its parent, from the root's side
+    for (Motion* motion = meet; motion->parent != nullptr; motion = motion->parent) edges.push_back(motion);
+    std::reverse(edges.begin(), edges.end());
+    for (Motion* motion : edges) {
+      if (motion->certified) continue;
+      motion->certified = certify_(motion->parent->state, motion->state);
+      if (!motion->certified) {
+        cutBelow(*tree, motion);
+        certified = false;
+        break;
+      }
+    }
+  }
+  return certified;
+}
+
+void DynamicDomainRRTConnect::cutBelow(Tree& tree, Motion* cut) {
+  std::vector<Motion*> motions;
+  tree->list(motions);
+  // Whether a node is `cut` or below it, found once per node along each walk to the root.
+  std::unordered_map<const Motion*, bool> below{{cut, true}};
+  std::vector<const Motion*> walked;
+  std::vector<Motion*> kept;
+  std::vector<Motion*> removed;
+  for (Motion* motion : motions) {
+    walked.clear();
+    bool is_below = false;
+    for (const Motion* node = motion; node != nullptr; node = node->parent) {
+      const auto known = below.find(node);
+      if (known != below.end()) {
+        is_below = known->second;
+        break;
+      }
+      walked.push_back(node);
+    }
+    for (const Motion* node : walked) below.emplace(node, is_below);
+    (is_below ? removed : kept).push_back(motion);
+  }
+  tree->clear();
+  tree->add(kept);
+  for (Motion* motion : removed) {
+    if (motion == start_meet_ || motion == goal_meet_) start_meet_ = goal_meet_ = nullptr;
+    si_->freeState(motion->state);
+    delete motion;
+  }
+}
+
 ob::PlannerStatus DynamicDomainRRTConnect::solve(const ob::PlannerTerminationCondition& ptc) {
   checkValidity();
   auto* goal = dynamic_cast<ob::GoalSampleableRegion*>(pdef_->getGoal().get());
@@ -101,10 +154,10 @@ ob::PlannerStatus DynamicDomainRRTConnect::solve(const ob::PlannerTerminationCon
   Motion query;
   query.state = sample;
   bool grow_start = false;
-  Motion* start_end = nullptr;  // the start tree's and the goal tree's nodes that meet
-  Motion* goal_end = nullptr;
+  // A search resumed to certify its paths first tests the last one it found.
+  if (start_meet_ != nullptr && !(certify_ && certifyPath(start_meet_, goal_meet_))) start_meet_ = goal_meet_ = nullptr;
   ob::PlannerStatus status = ob::PlannerStatus::TIMEOUT;
-  while (!ptc && start_end == nullptr) {
+  while (!ptc && start_meet_ == nullptr) {
     // Goals join the goal tree as the goal region yields them, as in OMPL's RRTConnect.
     if (goal_tree_->size() == 0 || pis_.getSampledGoalsCount() < goal_tree_->size() / 2) {
       const ob::State* state = goal_tree_->size() == 0 ? pis_.nextGoal(ptc) : pis_.nextGoal();
@@ -152,20 +205,24 @@ ob::PlannerStatus DynamicDomainRRTConnect::solve(const ob::PlannerTerminationCon
     Motion* added = addMotion(tree, next, nearest);
     Motion* reached = nullptr;
     if (connect(other, added->state, step, reached)) {
-      // `reached` repeats `added`'s state, so the goal side of the path starts at a parent.
-      start_end = grow_start ? added : reached;
-      goal_end = grow_start ? reached->parent : added->parent;
+      // `reached` repeats `added`'s state in the other tree.
+      Motion* start_meet = grow_start ? added : reached;
+      Motion* goal_meet = grow_start ? reached : added;
+      if (!certify_ || certifyPath(start_meet, goal_meet)) start_meet_ = start_meet, goal_meet_ = goal_meet;
     }
   }
   si_->freeState(sample);
   si_->freeState(step);
   si_->freeState(partial);
-  if (start_end == nullptr) return status;
+  if (start_meet_ == nullptr) return status;
 
   std::vector<const ob::State*> states;
-  for (const Motion* motion = start_end; motion != nullptr; motion = motion->parent) states.push_back(motion->state);
+  for (const Motion* motion = start_meet_; motion != nullptr; motion = motion->parent) states.push_back(motion->state);
   std::reverse(states.begin(), states.end());
-  for (const Motion* motion = goal_end; motion != nullptr; motion = motion->parent) states.push_back(motion->state);
+  // The goal side starts at the meeting node's parent: the node repeats the start side's last state.
+  for (const Motion* motion = goal_meet_->parent; motion != nullptr; motion = motion->parent) {
+    states.push_back(motion->state);
+  }
   auto path = std::make_shared<og::PathGeometric>(si_);
   for (const ob::State* state : states) path->append(state);
   pdef_->addSolutionPath(path, false, 0.0, getName());

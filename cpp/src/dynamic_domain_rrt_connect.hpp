@@ -7,6 +7,7 @@
 #include <ompl/datastructures/NearestNeighbors.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 
 namespace vgc::detail {
@@ -39,12 +40,19 @@ class DynamicDomainRRTConnect : public ompl::base::Planner {
   void setup() override;
   /// @brief Samples dropped outside their nearest node's domain, before any check, since construction.
   std::int64_t droppedSamples() const { return dropped_samples_; }
+  /// @brief From the next solve on, a path joins the trees only once `certify` passes each of its
+  /// edges; an edge that fails is cut from its tree with every node below it, and the search goes
+  /// on with the trees it has. The next solve first puts the last path found to that test.
+  void certifyPaths(std::function<bool(const ompl::base::State*, const ompl::base::State*)> certify) {
+    certify_ = std::move(certify);
+  }
 
  private:
   struct Motion {
     ompl::base::State* state = nullptr;
     Motion* parent = nullptr;
-    double radius = 0.0;  ///< The dynamic domain (infinite until an extension from here fails).
+    double radius = 0.0;     ///< The dynamic domain (infinite until an extension from here fails).
+    bool certified = false;  ///< The edge to `parent` has passed certifyPaths' test.
   };
   using Tree = std::shared_ptr<ompl::NearestNeighbors<Motion*>>;
 
@@ -52,6 +60,11 @@ class DynamicDomainRRTConnect : public ompl::base::Planner {
   /// Steps from the nearest node of `tree` towards `target`, one range at a time (`step` holds
   /// each), adding every valid step; true once `target` itself is reached.
   bool connect(Tree& tree, const ompl::base::State* target, ompl::base::State* step, Motion*& reached);
+  /// Certifies the path through the trees' nodes `start_meet` and `goal_meet` (the same state),
+  /// cutting each edge that fails with the nodes below it; true if every edge passed.
+  bool certifyPath(Motion* start_meet, Motion* goal_meet);
+  /// Removes `cut` and every node below it from `tree`.
+  void cutBelow(Tree& tree, Motion* cut);
   void freeMemory();
 
   DynamicDomainSettings settings_;
@@ -60,6 +73,9 @@ class DynamicDomainRRTConnect : public ompl::base::Planner {
   Tree start_tree_;
   Tree goal_tree_;
   std::int64_t dropped_samples_ = 0;
+  std::function<bool(const ompl::base::State*, const ompl::base::State*)> certify_;
+  Motion* start_meet_ = nullptr;  // where the last path found joined the trees
+  Motion* goal_meet_ = nullptr;
 };
 
 }  // namespace vgc::detail

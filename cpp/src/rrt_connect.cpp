@@ -144,12 +144,13 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     return robot.withinLimits(q) && !model.inCollision(q);
   });
   si->setStateValidityCheckingResolution(options.resolution);
-  auto validator = std::make_shared<CertifiedMotionValidator>(si, [&](const ob::State* a, const ob::State* b) {
+  auto certifyMotion = [&](const ob::State* a, const ob::State* b) {
     Eigen::MatrixXd segment(2, robot.dof());
     segment.row(0) = toFull(a).transpose();
     segment.row(1) = toFull(b).transpose();
     return checkTrajectory(model, segment).valid;
-  });
+  };
+  auto validator = std::make_shared<CertifiedMotionValidator>(si, certifyMotion);
   si->setMotionValidator(validator);
   si->setup();
 
@@ -201,14 +202,19 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     return out;
   };
   // Tree edges pass the discrete checks only: certifying every tree edge took three quarters of
-  // the search time on MotionBenchMaker's bookshelf problems, and rejected no edge there. The
-  // answer is certified once, by the dense check of the resampled path; the simplifier's shortcuts
-  // are certified as it makes them. Should the answer fail, the search reruns within the budget
-  // left with every edge certified, so no returned edge is a near miss.
+  // the search time on MotionBenchMaker's bookshelf problems. The answer is certified once, by the
+  // dense check of the resampled path. Should it fail, the search is repaired within the budget
+  // left: vgc's variant goes on with its trees, certifying the edges of each path it finds and
+  // cutting those that fail; OMPL's reruns with every edge certified.
   ob::PlannerStatus status = ob::PlannerStatus::UNKNOWN;
-  for (const bool certify_all : {false, true}) {
-    validator->certifyAll(certify_all);
-    setup.clear();  // the planner's trees and the paths found
+  for (const bool repair : {false, true}) {
+    if (repair && dynamic_domain) {
+      dynamic_domain->certifyPaths(certifyMotion);
+      setup.getProblemDefinition()->clearSolutionPaths();
+    } else {
+      setup.clear();  // the planner's trees and the paths found
+    }
+    validator->certifyAll(repair && !dynamic_domain);
     status = setup.solve(ob::plannerOrTerminationCondition(
         ob::plannerOrTerminationCondition(
             ob::timedPlannerTerminationCondition(std::max(0.0, options.time_limit - elapsed())), out_of_samples),
@@ -235,7 +241,7 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
       result.success = checkTrajectory(model, full).valid;
       if (result.success || !options.simplify) break;
     }
-    if (result.success || certify_all) break;
+    if (result.success || repair) break;
     status = ob::PlannerStatus::UNKNOWN;
   }
   result.samples = checkedSamples();

@@ -50,6 +50,18 @@ inline std::shared_ptr<const RobotModel> slider() {
   return robot;
 }
 
+/// A robot with prismatic joints along x and y (limits +-2 m) carrying a sphere of radius 0.1.
+inline std::shared_ptr<const RobotModel> planarSlider() {
+  static auto robot = std::make_shared<const RobotModel>(RobotModel::fromUrdf(R"(
+    <robot name="planar_slider"><link name="base"/><link name="carriage"/>
+      <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+      <joint name="x" type="prismatic"><parent link="base"/><child link="carriage"/><axis xyz="1 0 0"/>
+        <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+      <joint name="y" type="prismatic"><parent link="carriage"/><child link="ball"/><axis xyz="0 1 0"/>
+        <limit lower="-2" upper="2" effort="1" velocity="1"/></joint></robot>)"));
+  return robot;
+}
+
 /// The entries of a full configuration for the given joints.
 inline Eigen::VectorXd groupOf(const Eigen::VectorXd& full, const std::vector<int>& joints) {
   Eigen::VectorXd group(joints.size());

@@ -127,6 +127,28 @@ TEST_P(RrtConnectPlanners, APathThroughAWallTheDiscreteChecksMissIsNotReturned) 
   EXPECT_EQ(walled.samples, options.max_samples);
 }
 
+TEST_P(RrtConnectPlanners, APathThroughAWallTheDiscreteChecksMissGivesWayToTheDoorBesideIt) {
+  // A 1 mm wall between start and goal, with a door at one end: the discrete checks step over the
+  // wall, so the first paths found cross it, and only their repair finds the way through the door.
+  const auto robot = test::planarSlider();
+  WorldObject wall{"wall", Shape::box(0.001, 3.2, 1.0), Eigen::Isometry3d::Identity()};
+  wall.pose.translation() = Eigen::Vector3d(0.0, -0.4, 0.0);  // y from -2 to 1.2; the door above
+  const CollisionModel model(robot, {wall});
+  const Eigen::VectorXd start = Eigen::Vector2d(-1.5, -1.5);
+  const Eigen::VectorXd goal = Eigen::Vector2d(1.5, -1.5);
+  RrtConnectOptions options = this->options();
+  options.resolution = 0.2;
+  options.max_samples = 20000;
+  options.time_limit = 60.0;  // the samples, not the clock, end a search that never finds the door
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    options.seed = seed;
+    const RrtConnectResult result = planRrtConnect(model, {0, 1}, start, {goal}, options);
+    ASSERT_TRUE(result.success) << result.status;
+    EXPECT_TRUE(checkTrajectory(model, result.trajectory).valid);
+    EXPECT_GT(result.trajectory.col(1).maxCoeff(), 1.2);  // through the door
+  }
+}
+
 TEST_P(RrtConnectPlanners, AnInterruptStopsEverySearchLongBeforeTheTimeLimit) {
   // A wall as thick as the slider's ball: no path, so only the interrupt ends the searches.
   const auto robot = test::slider();
