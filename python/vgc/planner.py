@@ -10,7 +10,7 @@ import math
 import queue
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from concurrent.futures import Future
 from dataclasses import dataclass, field, replace
 
@@ -316,6 +316,50 @@ class _Deferred:
         return True
 
 
+# Runs submitted ahead of the one taken: enough to keep the workers busy, few enough that an
+# iteration limit of millions queues no more than these.
+LOOKAHEAD = 64
+
+
+class _Window:
+    """The runs of consecutive iterations, each submitted (`submit(k)`) at most LOOKAHEAD ahead of
+    the one taken; none are taken once the query's time has run out."""
+
+    def __init__(self, submit, iterations: range):
+        self._submit, self._iterations = submit, iterations
+        self._runs = deque()
+        self._submitted = 0
+        self._fill()
+
+    def _fill(self) -> None:
+        while self._submitted < len(self._iterations) and len(self._runs) < LOOKAHEAD:
+            self._runs.append(self._submit(self._iterations[self._submitted]))
+            self._submitted += 1
+
+    def take(self) -> "_Draws | None":
+        """The next iteration's draws, or None where it would have started after the deadline (the
+        rest are cancelled)."""
+        draws = self._runs.popleft().result()
+        if draws is None:
+            self.cancel()
+        else:
+            self._fill()
+        return draws
+
+    def resubmit(self) -> None:
+        """Submits the runs not yet taken again, reading how they start anew."""
+        waiting = self._iterations[self._submitted - len(self._runs) : self._submitted]
+        for run in self._runs:
+            run.cancel()
+        self._runs = deque(self._submit(k) for k in waiting)
+
+    def cancel(self) -> None:
+        for run in self._runs:
+            run.cancel()
+        self._runs.clear()
+        self._submitted = len(self._iterations)
+
+
 @dataclass(frozen=True)
 class _Draws:
     """An outer iteration's draws: the grasps TrajOpt rejected before optimising, then the grasp
@@ -533,7 +577,11 @@ def _draws(
     """One outer iteration: TrajOpt from `start_group` to a random grasp (from an RRT-Connect path
     to it where `rrt`, else from the straight line), all drawn from the iteration's own generator. A
     grasp TrajOpt rejects before optimising is drawn again, up to grasp_draws draws, so MaxIters
-    counts runs that optimised. Pure: the caller logs and records what it returns, in order."""
+    counts runs that optimised. None where it starts after `deadline`: an iteration limit beyond
+    what the budget allows costs nothing. Pure: the caller logs and records what it returns, in
+    order."""
+    if deadline - time.time() <= 0:
+        return None
     rng = query.iteration_rng(iteration)
     rejected = []
     for draw in range(query.options.grasp_draws):
@@ -569,12 +617,13 @@ def _variable_goal(query: _Query, grasps: int):
     workers; the cheapest success wins."""
     start = query.scene.start[query.joints]
     options = query.options
-    runs = [
-        query.submit_draws(k, start, options.mu_max, options.waypoints, _always_rrt(query), True) for k in range(grasps)
-    ]
+    rrt = _always_rrt(query)
+    runs = _Window(lambda k: query.submit_draws(k, start, options.mu_max, options.waypoints, rrt, True), range(grasps))
     best = None
-    for iteration, run in enumerate(runs):
-        draws = run.result()
+    for iteration in range(grasps):
+        draws = runs.take()
+        if draws is None:
+            break
         _take(query, iteration, draws, {})
         if draws.outcome.success and (best is None or draws.outcome.cost < best[0].cost):
             best = (draws.outcome, draws.grasp)
@@ -693,10 +742,13 @@ def _ours(query: _Query):
         width = options.max_iterations if settled else max(options.batch, threshold - successes)
         window = range(iteration, min(iteration + width, options.max_iterations))
         start = (committed[-1], mu, horizon)
-        runs = [query.submit_draws(k, *start, rrt, polish) for k in window]
+        # `rrt` as it is when a run is submitted: the fallback below submits the later ones again.
+        runs = _Window(lambda k, start=start, polish=polish: query.submit_draws(k, *start, rrt, polish), window)  # noqa: B023
         for position, k in enumerate(window):
             state = {"mu": mu, "horizon": horizon, "committed": len(committed) - 1, "s_thres": threshold}
-            draws = runs[position].result()
+            draws = runs.take()
+            if draws is None:
+                break
             result = draws.outcome
             successes += int(result.success)
             state["s"] = successes  # counted after this run, for its records and its refinements'
@@ -715,9 +767,7 @@ def _ours(query: _Query):
             # the paper's scenes failed at most 4 in a row in 1,200 queries (docs/grasps.md).
             if not rrt and 0 < options.rrt_fallback <= failures:
                 rrt = True
-                for later in range(position + 1, len(window)):  # they started from straight lines
-                    runs[later].cancel()
-                    runs[later] = query.submit_draws(window[later], *start, rrt, polish)
+                runs.resubmit()  # the window's later runs started from straight lines
             if successes >= threshold and (settled or position + 1 == len(window)):
                 best = min(pending, key=lambda entry: entry[2].cost)[2].trajectory
                 count = min(int(np.ceil(options.commit_fraction * horizon)), room)

@@ -1,7 +1,6 @@
 """The in-memory scene: a robot, its start configuration and primitive objects in the robot base frame."""
 
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 
@@ -143,6 +142,10 @@ class SceneObject:
         }
 
 
+def _same_items(a: tuple, b: tuple) -> bool:
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
+
+
 @dataclass
 class Scene:
     """A planning problem's world: robot, start configuration (all joints), group, objects, target."""
@@ -157,6 +160,8 @@ class Scene:
     source: str = ""
     base_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
     fixed_grasp: dict | None = None  # hand-chosen grasp parameters (face, theta, s, alpha) for Fixed Goal
+    # The collision model and the robot and objects it was built from (collision_model).
+    _collision: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         """Checks the fields a hand-built scene could get wrong (InvalidInputError naming them);
@@ -195,11 +200,15 @@ class Scene:
         """Names of the planning group's joints, in group order."""
         return [self.robot.joints[i].name for i in self.robot.group(self.group)]
 
-    @cached_property
+    @property
     def collision_model(self) -> _core.CollisionModel:
-        """FCL collision queries for this robot among this scene's objects."""
-        world = [_core.WorldObject(o.id, o.shape(), o.pose) for o in self.objects]
-        return _core.CollisionModel(self.robot, world)
+        """FCL collision queries for this robot among this scene's objects, built again once the
+        robot or the list of objects has changed (SceneObjects themselves cannot change)."""
+        built_from = (self.robot, *self.objects)
+        if self._collision is None or not _same_items(self._collision[0], built_from):
+            world = [_core.WorldObject(o.id, o.shape(), o.pose) for o in self.objects]
+            self._collision = (built_from, _core.CollisionModel(self.robot, world))
+        return self._collision[1]
 
     def invalidity(self, q: np.ndarray) -> str:
         """Why the configuration `q` (every joint) is invalid: outside the joint limits, or in

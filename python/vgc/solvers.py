@@ -126,15 +126,20 @@ def solve(
     most = _core.kMaxRrtSearches
     if not fits_type(rrt_searches, int) or not 1 <= rrt_searches <= most:
         raise invalid("solve", "rrt_searches", f"must be an integer from 1 to {most}, got {rrt_searches!r}")
+    rrt_solver = solver if solver in RRT_SOLVERS else initial if initial in RRT_SOLVERS else None
+    if solver in RRT_SOLVERS and initial != "straight":
+        raise invalid("solve", "initial", f"is TrajOpt's initial trajectory: {solver} takes none, got '{initial}'")
+    if rrt_solver is None and rrt_searches != 1:
+        raise invalid("solve", "rrt_searches", "RRT-Connect searches need an RRT-Connect solver or initial trajectory")
     waypoints, seed, rrt_searches = int(waypoints), int(seed), int(rrt_searches)
     goal = real_vector(goal, len(scene.joint_names), "solve", "goal")  # one per group joint
     joints = list(scene.robot.group(scene.group))
     model = scene.collision_model
     started = time.perf_counter()
-    if solver in RRT_SOLVERS or initial in RRT_SOLVERS:
+    if rrt_solver is not None:
         options = _core.RrtConnectOptions()
         options.seed, options.time_limit, options.waypoints = seed, time_limit, waypoints
-        options.dynamic_domain = "rrt_connect_dd" in (solver, initial)
+        options.dynamic_domain = rrt_solver == "rrt_connect_dd"
         options.searches = rrt_searches
         rrt = _core.planRrtConnect(model, joints, scene.start, [goal], options)
         failure = "" if rrt.success else _rrt_failure(scene, joints, goal, rrt.status)

@@ -216,10 +216,15 @@ def test_the_same_seed_gives_the_same_trajectory_in_a_fresh_process():
     assert np.array_equal(scene.start, start) and [o.to_dict() for o in scene.objects] == objects
 
 
-def test_the_time_limit_is_honoured():
+@pytest.mark.parametrize(
+    "method, limits",
+    [("ours", {}), ("ours", {"max_iterations": 10**6}), ("vg_multi", {"multi_grasps": 10**6})],
+)
+def test_the_time_limit_is_honoured(method, limits):
+    # However many iterations the options allow: those past the budget are neither run nor queued.
     scene = vgc.load_scene("box_shelf")
     limit = 1.0
-    result = plan(scene, method="ours", seed=1, options=planner_options(time_limit=limit))
+    result = plan(scene, method=method, seed=1, options=planner_options(time_limit=limit, **limits))
     assert result.planning_time_s <= limit + 0.5
     assert result.status in ("solved", "time_limit")
     if result.success:

@@ -361,6 +361,18 @@ def test_entry_points_name_an_argument_of_the_wrong_type(fetch):
         plan(vgc.load_scene("box_table"), target="")  # not the scene's own target
 
 
+def test_the_collision_model_follows_the_objects_as_they_change():
+    scene = vgc.load_scene("box_table")
+    assert not scene.collision_model.inCollision(scene.start)
+    around_the_base = vgc.SceneObject("block", "box", (0.2, 0.2, 0.2), [0.0, 0.0, 0.2], [0, 0, 0, 1])
+    scene.objects.append(around_the_base)
+    assert scene.collision_model.inCollision(scene.start)
+    scene.objects.remove(around_the_base)
+    assert not scene.collision_model.inCollision(scene.start)
+    model = scene.collision_model
+    assert scene.collision_model is model  # unchanged objects: the model is built once
+
+
 def test_hand_built_scenes_are_checked():
     """A Scene or SceneObject built in Python is checked as a file's would be, naming the field."""
     scene = vgc.load_scene("cylinder_1")

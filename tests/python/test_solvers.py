@@ -157,6 +157,13 @@ def test_bad_solver_arguments(shared):
         solve(scene, goal + 1j)
     with pytest.raises(vgc.InvalidInputError, match="goal"):
         solve(scene, ["a"] * len(goal))
+    # Options of a solver that does not run are refused, not ignored (nor given to another solver).
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        solve(scene, goal, "rrt_connect", initial="rrt_connect_dd")
+    assert caught.value.field == "initial"
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        solve(scene, goal, "trajopt", initial="straight", rrt_searches=2)
+    assert caught.value.field == "rrt_searches"
     # numpy integers count as integers.
     result = solve(scene, goal, "rrt_connect", seed=np.int64(3), waypoints=np.int64(12), time_limit=np.float32(5.0))
     assert result.success and result.seed == 3 and type(result.seed) is int and len(result.trajectory) >= 12
