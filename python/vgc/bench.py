@@ -207,6 +207,15 @@ def _record(line: bytes, path: Path, number: int) -> dict:
         value = record.get(name)
         if not fits_type(value, kind):
             raise invalid(where, name, f"missing or not a {kind.__name__}: {value!r}")
+    from .planner import METHODS
+
+    if record["method"] not in METHODS:
+        raise invalid(where, "method", f"unknown method {record['method']!r} (one of {', '.join(METHODS)})")
+    for name in ("trial", "cost", "planning_time_s"):
+        if not (math.isfinite(record[name]) and record[name] >= 0):
+            raise invalid(where, name, f"must be finite and not negative, got {record[name]!r}")
+    if record["planning_time_s"] > 1e6:  # the longest time limit a query takes
+        raise invalid(where, "planning_time_s", f"must be at most 1e6 s, got {record['planning_time_s']!r}")
     return record
 
 

@@ -12,7 +12,7 @@ import yaml
 
 from .errors import VgcError, invalid
 from .planner import METHODS, PlannerOptions, plan, planner_options_from
-from .scene_io import builtin_scene_names, load_request, load_scene
+from .scene_io import YamlLoader, builtin_scene_names, load_request, load_scene
 from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
 
 
@@ -179,10 +179,13 @@ def _option_values(pairs: list[str], command: str) -> dict:
         name, equals, text = pair.partition("=")
         if not equals or not name:
             raise invalid(command, "option", f"'{pair}' is not NAME=VALUE")
+        if name in values:
+            raise invalid(command, f"option {name}", "given twice")
         try:
-            values[name] = yaml.safe_load(text)
+            values[name] = yaml.load(text, Loader=YamlLoader)
         except yaml.YAMLError as error:
-            raise invalid(command, f"option {name}", f"unreadable value '{text}': {error}") from None
+            problem = getattr(error, "problem", None) or "not a YAML value"
+            raise invalid(command, f"option {name}", f"unreadable value '{text}': {problem}") from None
     return values
 
 

@@ -1,5 +1,6 @@
 """Scene files: vgc's own YAML format (docs/scenes.md) and MoveIt PlanningScene / MotionPlanRequest YAML."""
 
+import re
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -40,9 +41,10 @@ def builtin_scene_names() -> list[str]:
     return sorted(p.stem for p in SCENES_DIR.glob("*.yaml"))
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
+class YamlLoader(yaml.SafeLoader):
     """yaml.SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the last one:
-    a second `target:` would silently win)."""
+    a second `target:` would silently win), and reads 1e-3 as a float, as YAML 1.2 does (YAML 1.1,
+    PyYAML's, needs a dot: 1.0e-3)."""
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
@@ -63,6 +65,13 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def read_yaml(path) -> object:
     path = Path(path)
     if path.is_dir():
@@ -70,7 +79,7 @@ def read_yaml(path) -> object:
     if not path.is_file():
         raise invalid(path, "file", "no such file")
     try:
-        return yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
+        return yaml.load(path.read_text(), Loader=YamlLoader)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "yaml"

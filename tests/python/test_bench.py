@@ -143,6 +143,9 @@ def synthetic(label, method, outcomes):
     ]
 
 
+RECORD = {**synthetic("box_table", "ours", [(True, 0.4, 1.0)])[0], "trial": 5}  # a good line to spoil
+
+
 def test_the_report_is_recomputed_from_the_trial_files(tmp_path):
     rng = np.random.default_rng(0)
     outcomes = [(i < 7, float(rng.uniform(0.2, 0.8)), float(rng.uniform(1, 3))) for i in range(10)]
@@ -195,7 +198,16 @@ def test_generated_scenes_are_valid_and_seeded(tmp_path, kind):
 
 @pytest.mark.parametrize(
     ("bad_line", "field"),
-    [("garbage", "record"), ("[1, 2]", "record"), ('{"label": "box_table", "method": "ours"}', "trial")],
+    [
+        ("garbage", "record"),
+        ("[1, 2]", "record"),
+        ('{"label": "box_table", "method": "ours"}', "trial"),
+        (json.dumps({**RECORD, "method": "chomp"}), "method"),
+        (json.dumps({**RECORD, "cost": -0.5}), "cost"),
+        (json.dumps({**RECORD, "trial": -1}), "trial"),
+        (json.dumps({**RECORD, "planning_time_s": 1e308}), "planning_time_s"),
+        (json.dumps({**RECORD, "planning_time_s": float("nan")}), "planning_time_s"),
+    ],
 )
 def test_a_report_names_a_bad_trial_line_and_leaves_the_file_as_it_was(tmp_path, bad_line, field):
     records = synthetic("box_table", "ours", [(True, 0.4, 1.0), (False, 0.0, 2.0)])

@@ -64,13 +64,20 @@ def test_plan_errors_exit_2(capsys, tmp_path):
 
 def test_plan_takes_planner_options_and_no_abbreviations(tmp_path, capsys):
     out = tmp_path / "plan.json"
-    options = ["--option", "max_iterations=2", "--option", "grasp.clearance=0.006"]
+    options = ["--option", "max_iterations=2", "--option", "grasp.clearance=6e-3"]  # YAML 1.2's floats too
     assert main(["plan", "--scene", "cylinder_2", "--method", "vg_single", *options, "--out", str(out)]) in (0, 1)
     ran = json.loads(out.read_text())["options"]
     assert ran["max_iterations"] == 2 and ran["grasp"]["clearance"] == 0.006
     for option, field in (("workers=1", "--workers"), ("nope=1", "nope"), ("grasp.nope=1", "nope"), ("x", "x")):
         assert main(["plan", "--scene", "cylinder_2", "--option", option]) == 2
         assert field in capsys.readouterr().err
+    for options, problem in (
+        (["max_iterations=2", "max_iterations=3"], "max_iterations: given twice"),
+        (["mu_max=[1"], "mu_max: unreadable value '[1'"),
+    ):
+        assert main(["plan", "--scene", "cylinder_2", *(f"--option={o}" for o in options)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and problem in err[0]
     with pytest.raises(SystemExit):  # argparse's usage error: --see is not taken for --seed
         main(["plan", "--scene", "cylinder_2", "--see", "3"])
     assert "unrecognized arguments: --see 3" in capsys.readouterr().err

@@ -121,6 +121,15 @@ def test_a_fixed_grasp_the_sampler_could_draw_loads(tmp_path):
     assert scene.fixed_grasp == {**grasp, "alpha": 0.0}
 
 
+def test_numbers_without_a_decimal_point_are_read_as_yaml_1_2_reads_them(tmp_path):
+    text = yaml.safe_dump(base_scene()).replace("target: box", "target: box\nnote: 1e-5")
+    assert "note: 1e-5" in text and vgc.scene_io.read_yaml(write(tmp_path, text))["note"] == 1e-5
+    box = base_scene()["objects"][0]
+    data = {**base_scene(), "objects": [{**box, "pose": {**box["pose"], "position": "POSITION"}}]}
+    scene = vgc.load_scene(write(tmp_path, yaml.safe_dump(data).replace("POSITION", "[6e-1, 0, 8e-1]")))
+    assert scene.object("box").position.tolist() == [0.6, 0.0, 0.8]
+
+
 def test_a_joint_value_a_hair_past_its_limit_is_moved_onto_it(tmp_path, fetch):
     """MotionBenchMaker writes pi for Fetch's rolls, limited at 3.14159: such a value is taken at the
     limit, one a millimetre of a radian past it is an error naming the joint."""
