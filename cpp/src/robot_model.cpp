@@ -7,9 +7,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include "vgc/errors.hpp"
@@ -240,6 +243,8 @@ class RobotModelReader {
     if (const auto& joint = link.parent_joint) {
       const std::string field = "joint " + joint->name;
       entry.parent_joint = joint->name;
+      // A mimic joint read as a joint of its own would move on its own.
+      if (joint->mimic) throw InvalidInput(source, field + " mimic", "mimic joints are not supported");
       if (!bounded(joint->parent_to_joint_origin_transform)) {
         throw InvalidInput(source, field + " origin", "must be finite and within " + numberText(kMaxExtent) + " m");
       }
@@ -339,6 +344,24 @@ class RobotModelReader {
     }
     const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
     if (robot == nullptr) throw InvalidInput(source, "robot", "no <robot> element");
+    // SRDF's elements; those vgc has no use for (end effectors, virtual joints, sphere
+    // approximations, joint properties) are read past. Any other is an error: a URDF given for the
+    // SRDF would otherwise load as a robot without groups.
+    static const std::set<std::string> kElements = {"group",
+                                                    "group_state",
+                                                    "disable_collisions",
+                                                    "enable_collisions",
+                                                    "disable_default_collisions",
+                                                    "passive_joint",
+                                                    "end_effector",
+                                                    "virtual_joint",
+                                                    "link_sphere_approximation",
+                                                    "joint_properties"};
+    for (auto* element = robot->FirstChildElement(); element; element = element->NextSiblingElement()) {
+      if (!kElements.count(element->Name())) {
+        throw InvalidInput(source, element->Name(), std::string("not an SRDF element: <") + element->Name() + ">");
+      }
+    }
     auto attribute = [&](const tinyxml2::XMLElement* element, const char* key, const std::string& field) {
       const char* value = element->Attribute(key);
       if (value == nullptr) throw InvalidInput(source, field, std::string("missing attribute '") + key + "'");
@@ -351,43 +374,34 @@ class RobotModelReader {
     };
     for (auto* passive = robot->FirstChildElement("passive_joint"); passive;
          passive = passive->NextSiblingElement("passive_joint")) {
+      // Not necessarily a joint of this URDF: a name joint states may give, to be ignored (the
+      // wheels of a mobile base the model leaves out).
       model.passive_joints_.insert(attribute(passive, "name", "passive_joint"));
     }
-    // A group is a set of joints: one listed again (or by a chain too) counts once.
-    auto add = [](std::vector<int>& joints, int joint) {
-      if (std::find(joints.begin(), joints.end(), joint) == joints.end()) joints.push_back(joint);
-    };
-    for (auto* group = robot->FirstChildElement("group"); group; group = group->NextSiblingElement("group")) {
-      const std::string name = attribute(group, "name", "group");
-      std::vector<int> joints;
-      for (auto* joint = group->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
-        const std::string joint_name = attribute(joint, "name", "group " + name + " joint");
-        if (model.fixed_joints_.count(joint_name)) continue;
-        add(joints, indexOf(model.joint_index_, joint_name, "group " + name + " joint"));
-      }
-      for (auto* chain = group->FirstChildElement("chain"); chain; chain = chain->NextSiblingElement("chain")) {
-        const int base = indexOf(model.link_index_, attribute(chain, "base_link", "group " + name + " chain"),
-                                 "group " + name + " chain base_link");
-        const int tip = indexOf(model.link_index_, attribute(chain, "tip_link", "group " + name + " chain"),
-                                "group " + name + " chain tip_link");
-        const auto& base_chain = model.chains_[base];
-        for (int joint : model.chains_[tip]) {
-          if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) add(joints, joint);
-        }
-      }
-      if (!joints.empty()) model.groups_[name] = joints;
-    }
+    readGroups(model, robot, source, attribute, indexOf);
     for (auto* state = robot->FirstChildElement("group_state"); state;
          state = state->NextSiblingElement("group_state")) {
       const std::string name = attribute(state, "name", "group_state");
+      const std::string group = attribute(state, "group", "group_state " + name);
+      if (!model.groups_.count(group) && !model.groups_without_joints_.count(group)) {
+        throw InvalidInput(source, "group_state " + name + " group", "unknown group '" + group + "'");
+      }
+      if (model.named_configurations_.count(name)) {
+        throw InvalidInput(source, "group_state " + name, "a second group_state of that name");
+      }
       std::vector<std::pair<int, double>> values;
       for (auto* joint = state->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
         const std::string field = "group_state " + name + " joint";
         const std::string joint_name = attribute(joint, "name", field);
         const int index = indexOf(model.joint_index_, joint_name, field);
-        double value = 0.0;
-        if (joint->QueryDoubleAttribute("value", &value) != tinyxml2::XML_SUCCESS || !std::isfinite(value)) {
-          throw InvalidInput(source, field + " " + joint_name, "value must be a finite number");
+        for (const auto& [earlier, _] : values) {
+          if (earlier == index) throw InvalidInput(source, field + " " + joint_name, "given twice");
+        }
+        const std::string text = attribute(joint, "value", field + " " + joint_name);
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(value)) {
+          throw InvalidInput(source, field + " " + joint_name, "value must be one finite number, got '" + text + "'");
         }
         const Joint& limits = model.joints_[index];
         if (value < limits.lower - 1e-9 || value > limits.upper + 1e-9) {
@@ -399,13 +413,94 @@ class RobotModelReader {
       }
       model.named_configurations_[name] = values;
     }
+    auto pairOf = [&](const tinyxml2::XMLElement* pair, const std::string& kind) {
+      const int a = indexOf(model.link_index_, attribute(pair, "link1", kind), kind + " link1");
+      const int b = indexOf(model.link_index_, attribute(pair, "link2", kind), kind + " link2");
+      return std::pair{std::min(a, b), std::max(a, b)};
+    };
+    for (auto* pair = robot->FirstChildElement("disable_default_collisions"); pair;
+         pair = pair->NextSiblingElement("disable_default_collisions")) {
+      const int link = indexOf(model.link_index_, attribute(pair, "link", "disable_default_collisions"),
+                               "disable_default_collisions link");
+      for (int other = 0; other < static_cast<int>(model.links_.size()); ++other) {
+        if (other != link) model.allowed_.insert({std::min(link, other), std::max(link, other)});
+      }
+    }
     for (auto* pair = robot->FirstChildElement("disable_collisions"); pair;
          pair = pair->NextSiblingElement("disable_collisions")) {
-      const int a =
-          indexOf(model.link_index_, attribute(pair, "link1", "disable_collisions"), "disable_collisions link1");
-      const int b =
-          indexOf(model.link_index_, attribute(pair, "link2", "disable_collisions"), "disable_collisions link2");
-      model.allowed_.insert({std::min(a, b), std::max(a, b)});
+      model.allowed_.insert(pairOf(pair, "disable_collisions"));
+    }
+    // Checked again, whatever disabled it (adjacency, a default or a pair).
+    for (auto* pair = robot->FirstChildElement("enable_collisions"); pair;
+         pair = pair->NextSiblingElement("enable_collisions")) {
+      model.allowed_.erase(pairOf(pair, "enable_collisions"));
+    }
+  }
+
+  /// The SRDF's groups, as MoveIt reads them: a group's joints are those it lists, those of its
+  /// chains (base_link to tip_link), the parent joints of its links and its subgroups' joints, each
+  /// once and fixed ones left out. A group left with no joint to move is kept by name only.
+  template <typename Attribute, typename IndexOf>
+  static void readGroups(RobotModel& model, const tinyxml2::XMLElement* robot, const std::string& source,
+                         const Attribute& attribute, const IndexOf& indexOf) {
+    std::map<std::string, const tinyxml2::XMLElement*> elements;
+    for (auto* group = robot->FirstChildElement("group"); group; group = group->NextSiblingElement("group")) {
+      const std::string name = attribute(group, "name", "group");
+      if (!elements.emplace(name, group).second) {
+        throw InvalidInput(source, "group " + name, "a second group of that name");
+      }
+    }
+    std::map<std::string, std::vector<int>> resolved;
+    std::set<std::string> resolving;  // the groups being read, to refuse a group that contains itself
+    auto add = [](std::vector<int>& joints, int joint) {
+      if (std::find(joints.begin(), joints.end(), joint) == joints.end()) joints.push_back(joint);
+    };
+    std::function<const std::vector<int>&(const std::string&, const std::string&)> read =
+        [&](const std::string& name, const std::string& field) -> const std::vector<int>& {
+      if (auto done = resolved.find(name); done != resolved.end()) return done->second;
+      const auto element = elements.find(name);
+      if (element == elements.end()) throw InvalidInput(source, field, "unknown group '" + name + "'");
+      if (!resolving.insert(name).second) throw InvalidInput(source, field, "group '" + name + "' contains itself");
+      std::vector<int> joints;
+      for (auto* child = element->second->FirstChildElement(); child; child = child->NextSiblingElement()) {
+        const std::string kind = child->Name();
+        const std::string where = "group " + name + " " + kind;
+        if (kind == "joint") {
+          const std::string joint_name = attribute(child, "name", where);
+          if (!model.fixed_joints_.count(joint_name)) add(joints, indexOf(model.joint_index_, joint_name, where));
+        } else if (kind == "link") {
+          const int link = indexOf(model.link_index_, attribute(child, "name", where), where);
+          if (model.links_[link].joint >= 0) add(joints, model.links_[link].joint);
+        } else if (kind == "chain") {
+          const int base = indexOf(model.link_index_, attribute(child, "base_link", where), where + " base_link");
+          const int tip = indexOf(model.link_index_, attribute(child, "tip_link", where), where + " tip_link");
+          int ancestor = model.links_[tip].parent;
+          while (ancestor >= 0 && ancestor != base) ancestor = model.links_[ancestor].parent;
+          if (ancestor != base) {
+            throw InvalidInput(
+                source, where,
+                "tip_link '" + model.links_[tip].name + "' is not below base_link '" + model.links_[base].name + "'");
+          }
+          const auto& base_chain = model.chains_[base];
+          for (int joint : model.chains_[tip]) {
+            if (std::find(base_chain.begin(), base_chain.end(), joint) == base_chain.end()) add(joints, joint);
+          }
+        } else if (kind == "group") {
+          for (int joint : read(attribute(child, "name", where), where)) add(joints, joint);
+        } else {
+          throw InvalidInput(source, where, "a group holds joints, links, chains and groups, not <" + kind + ">");
+        }
+      }
+      resolving.erase(name);
+      return resolved[name] = joints;
+    };
+    for (const auto& [name, element] : elements) {
+      const std::vector<int>& joints = read(name, "group " + name);
+      if (joints.empty()) {
+        model.groups_without_joints_.insert(name);
+      } else {
+        model.groups_[name] = joints;
+      }
     }
   }
 };
@@ -444,7 +539,11 @@ std::vector<std::string> RobotModel::groupNames() const {
 
 const std::vector<int>& RobotModel::group(const std::string& name) const {
   auto found = groups_.find(name);
-  if (found == groups_.end()) throw InvalidInput(name_, "group", "unknown planning group '" + name + "'");
+  if (found == groups_.end()) {
+    throw InvalidInput(name_, "group",
+                       groups_without_joints_.count(name) ? "planning group '" + name + "' has no joint to move"
+                                                          : "unknown planning group '" + name + "'");
+  }
   return found->second;
 }
 

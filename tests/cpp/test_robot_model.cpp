@@ -113,3 +113,90 @@ TEST(RobotModel, HostileInputRaisesInsteadOfCrashing) {
                 "link b");
   expectInvalid(twoLinkUrdf("<origin xyz='1e300 0 0'/>"), "joint j origin");
 }
+
+namespace {
+
+/// base -a- l1 -b- l2 -c- l3, and a tool fixed to l3; every link a small sphere.
+std::string chainUrdf() {
+  std::string urdf = "<robot name='chain'>";
+  for (const char* link : {"base", "l1", "l2", "l3", "tool"}) {
+    urdf += std::string("<link name='") + link +
+            "'><collision><geometry><sphere radius='0.01'/></geometry></collision></link>";
+  }
+  const char* joints[][3] = {{"a", "base", "l1"}, {"b", "l1", "l2"}, {"c", "l2", "l3"}};
+  for (const auto& [name, parent, child] : joints) {
+    urdf +=
+        std::string("<joint name='") + name + "' type='revolute'><parent link='" + parent + "'/><child link='" + child +
+        "'/><origin xyz='0 0 0.1'/><axis xyz='0 1 0'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint>";
+  }
+  return urdf + "<joint name='f' type='fixed'><parent link='l3'/><child link='tool'/></joint></robot>";
+}
+
+RobotModel chainWithSrdf(const std::string& body) {
+  return RobotModel::fromUrdf(chainUrdf(), "<robot name='chain'>" + body + "</robot>", "chain");
+}
+
+void expectSrdfInvalid(const std::string& body, const std::string& field_part) {
+  try {
+    chainWithSrdf(body);
+    FAIL() << "accepted: " << body;
+  } catch (const InvalidInput& error) {
+    EXPECT_EQ(error.source(), "chain (srdf)");
+    EXPECT_NE(error.field().find(field_part), std::string::npos) << error.what();
+  }
+}
+
+}  // namespace
+
+TEST(RobotModel, SrdfGroupsAndPairsAreReadAsMoveItReadsThem) {
+  const RobotModel robot = chainWithSrdf(
+      "<group name='nested'><group name='middle'/><joint name='c'/></group>"  // a subgroup defined later
+      "<group name='middle'><link name='l2'/></group>"                        // a link brings its parent joint
+      "<group name='whole'><chain base_link='base' tip_link='l3'/></group>"
+      "<group name='tool'><link name='tool'/><joint name='f'/></group>"  // fixed joints only
+      "<disable_default_collisions link='l3'/>"
+      "<enable_collisions link1='l1' link2='l3'/>"
+      "<enable_collisions link1='l1' link2='l2'/>"  // adjacent, checked all the same
+      "<end_effector name='hand' parent_link='l3' group='tool'/>");
+  const auto joint = [&](const char* name) { return robot.jointIndex(name); };
+  EXPECT_EQ(robot.group("middle"), (std::vector<int>{joint("b")}));
+  EXPECT_EQ(robot.group("nested"), (std::vector<int>{joint("b"), joint("c")}));
+  EXPECT_EQ(robot.group("whole"), (std::vector<int>{joint("a"), joint("b"), joint("c")}));
+  try {
+    robot.group("tool");
+    FAIL() << "a group without joints to move";
+  } catch (const InvalidInput& error) {
+    EXPECT_NE(std::string(error.what()).find("no joint to move"), std::string::npos) << error.what();
+  }
+  const auto link = [&](const char* name) { return robot.linkIndex(name); };
+  EXPECT_TRUE(robot.isCollisionAllowed(link("base"), link("l3")));  // by default
+  EXPECT_TRUE(robot.isCollisionAllowed(link("l3"), link("tool")));
+  EXPECT_FALSE(robot.isCollisionAllowed(link("l1"), link("l3")));  // enabled again
+  EXPECT_FALSE(robot.isCollisionAllowed(link("l1"), link("l2")));
+  EXPECT_TRUE(robot.isCollisionAllowed(link("base"), link("l1")));  // adjacent
+  EXPECT_FALSE(robot.isCollisionAllowed(link("base"), link("l2")));
+}
+
+TEST(RobotModel, SrdfThatWouldBeMisreadNamesTheField) {
+  expectSrdfInvalid("<group name='g'><chain base_link='l3' tip_link='base'/></group>", "group g chain");
+  expectSrdfInvalid("<group name='g'><joint name='a'/></group><group name='g'><joint name='b'/></group>", "group g");
+  expectSrdfInvalid("<group name='g'><group name='h'/></group><group name='h'><group name='g'/></group>", "group");
+  expectSrdfInvalid("<group name='g'><group name='nope'/></group>", "group g group");
+  expectSrdfInvalid("<group name='g'><subgroup name='a'/></group>", "group g subgroup");
+  expectSrdfInvalid("<link name='base'/>", "link");  // a URDF given for the SRDF
+  const std::string group = "<group name='g'><joint name='a'/><joint name='b'/></group>";
+  expectSrdfInvalid(group + "<group_state name='s' group='g'><joint name='a' value='0.5 0.6'/></group_state>",
+                    "group_state s joint a");
+  expectSrdfInvalid(group +
+                        "<group_state name='s' group='g'><joint name='a' value='0.5'/>"
+                        "<joint name='a' value='0.6'/></group_state>",
+                    "group_state s joint a");
+  expectSrdfInvalid(group +
+                        "<group_state name='s' group='g'><joint name='a' value='0'/></group_state>"
+                        "<group_state name='s' group='g'><joint name='b' value='0'/></group_state>",
+                    "group_state s");
+  expectSrdfInvalid(group + "<group_state name='s' group='arm'><joint name='a' value='0'/></group_state>",
+                    "group_state s group");
+  expectSrdfInvalid("<enable_collisions link1='l1' link2='nope'/>", "enable_collisions link2");
+  expectInvalid(twoLinkUrdf("<axis xyz='0 0 1'/><mimic joint='j'/>"), "joint j mimic");
+}

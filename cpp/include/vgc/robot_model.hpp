@@ -119,6 +119,7 @@ class RobotModel {
   std::set<std::string> fixed_joints_;
   std::set<std::string> passive_joints_;
   std::map<std::string, std::vector<int>> groups_;
+  std::set<std::string> groups_without_joints_;  // SRDF groups of fixed joints only (a gripper's links)
   std::map<std::string, std::vector<std::pair<int, double>>> named_configurations_;
   std::set<std::pair<int, int>> allowed_;
   KDL::Tree tree_;
