@@ -382,8 +382,10 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
     if data.get("is_diff"):
         raise fields.error("is_diff", "a scene diff is not supported: give the whole PlanningScene")
     world = fields.get(data, "world", "", default={}, kind=dict)
-    octree = fields.get(fields.get(world, "octomap", "world", default={}, kind=dict), "octomap", "world.octomap", {})
-    if isinstance(octree, dict) and octree.get("data"):
+    octomap = fields.get(world, "octomap", "world", default={}, kind=dict)
+    octree = fields.get(octomap, "octomap", "world.octomap", {})
+    # Its data one level up too (octomap_msgs/Octomap written without the OctomapWithPose around it).
+    if any(isinstance(level, dict) and level.get("data") for level in (octree, octomap)):
         raise fields.error("world.octomap", "an octomap is not supported: give the obstacles as primitives")
     robot_state = fields.get(data, "robot_state", "", default={}, kind=dict)
     _refuse_attached(robot_state, fields, "robot_state")

@@ -256,6 +256,7 @@ def test_bad_planning_scene_names_the_field(tmp_path):
         ({**scene, "is_diff": True}, "is_diff"),
         ({**scene, "robot_state": {"attached_collision_objects": [held]}}, "robot_state.attached_collision_objects"),
         ({"world": {**scene["world"], "octomap": octomap}}, "world.octomap"),
+        ({"world": {**scene["world"], "octomap": octomap["octomap"]}}, "world.octomap"),  # one level up
         (world({**obstacle, "planes": [{"coef": [0, 0, 1, 0]}]}), f"{first}.planes"),
         (world({**obstacle, "meshes": [{"vertices": []}]}), f"{first}.meshes"),
         (world({**obstacle, "primitives": [], "primitive_poses": []}), f"{first}.primitives"),
