@@ -569,13 +569,24 @@ def test_bad_urdf_names_its_field(urdf, field):
     assert_rejected(from_urdf(urdf), field, "fuzz.urdf")
 
 
+ARM_GROUP = "<group name='g'><joint name='shoulder'/></group>"
 BAD_SRDFS = [
     ("<robot", "xml"),
     ("<group name='g'/>", "robot"),
     ("<robot><group name='g'><joint name='nope'/></group></robot>", "group g joint"),
     ("<robot><group name='g'><chain base_link='base' tip_link='nowhere'/></group></robot>", "group g chain tip_link"),
-    ("<robot><group_state name='s'><joint name='shoulder' value='9'/></group_state></robot>", "group_state s joint"),
-    ("<robot><group_state name='s'><joint name='shoulder' value='nan'/></group_state></robot>", "group_state s joint"),
+    (
+        f"<robot>{ARM_GROUP}<group_state name='s' group='g'><joint name='shoulder' value='9'/></group_state></robot>",
+        "group_state s joint",
+    ),
+    (
+        f"<robot>{ARM_GROUP}<group_state name='s' group='g'><joint name='shoulder' value='nan'/></group_state></robot>",
+        "group_state s joint",
+    ),
+    (
+        f"<robot>{ARM_GROUP}<group_state name='s'><joint name='shoulder' value='0'/></group_state></robot>",
+        "group_state s",
+    ),
     ("<robot><disable_collisions link1='base' link2='nowhere'/></robot>", "disable_collisions link2"),
     ("<robot><passive_joint/></robot>", "passive_joint"),
 ]
