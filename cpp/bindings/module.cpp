@@ -167,7 +167,10 @@ PYBIND11_MODULE(_core, core) {
 
   Class<ReachBall>(m, "ReachBall")
       .def_readonly("centre", &ReachBall::centre)
-      .def_readonly("radius", &ReachBall::radius);
+      .def_readonly("lowest", &ReachBall::lowest)
+      .def_readonly("highest", &ReachBall::highest)
+      .def_readonly("radius", &ReachBall::radius)
+      .def("centreDistance", &ReachBall::centreDistance, py::arg("point"));
   m.def("reachBall", &reachBall, py::arg("robot"), py::arg("joints"), py::arg("link"), py::arg("configuration"));
 
   Class<WorldObject>(m, "WorldObject")

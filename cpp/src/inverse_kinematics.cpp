@@ -1,5 +1,6 @@
 #include "vgc/inverse_kinematics.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -76,6 +77,13 @@ void checkOptions(const IkOptions& options) {
 
 }  // namespace
 
+double ReachBall::centreDistance(const Eigen::Vector3d& point) const {
+  const Eigen::Vector3d slide = highest - lowest;
+  const double length_squared = slide.squaredNorm();
+  const double t = length_squared > 0.0 ? std::clamp((point - lowest).dot(slide) / length_squared, 0.0, 1.0) : 0.0;
+  return (point - (lowest + t * slide)).norm();
+}
+
 ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int link,
                     const Eigen::VectorXd& configuration) {
   robot.checkConfiguration(configuration, "configuration");
@@ -84,19 +92,43 @@ ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int
   const auto poses = linkPoses(robot, configuration);
   std::vector<bool> moving(robot.joints().size(), false);
   for (int joint : joints) moving[joint] = true;
-  // The origins of the links right below the moving joints, from `link` up to the root: a revolute
-  // joint turns its link about an axis through that origin, so only prismatic joints change the
-  // distances between consecutive ones.
-  ReachBall ball;
-  ball.centre = poses[link].translation();
-  double travel = 0.0;
+  // The links right below the moving joints, from `link` up to the root, and how many of them
+  // lie up to the topmost turning joint: above it only prismatic joints, which slide what is below.
+  std::vector<int> below_joints;
+  std::size_t turning_part = 0;
   for (int l = link; l >= 0; l = robot.links()[l].parent) {
     const int joint = robot.links()[l].joint;
     if (joint < 0 || !moving[joint]) continue;
+    below_joints.push_back(l);
+    if (robot.joints()[joint].type != JointType::Prismatic) turning_part = below_joints.size();
+  }
+  // A revolute joint turns its link about an axis through that link's origin, so only prismatic
+  // joints change the distances between consecutive origins.
+  ReachBall ball;
+  ball.centre = poses[link].translation();
+  double travel = 0.0;
+  for (std::size_t i = 0; i < turning_part; ++i) {
+    const int l = below_joints[i];
     ball.radius += (poses[l].translation() - ball.centre).norm();
     ball.centre = poses[l].translation();
-    const Joint& info = robot.joints()[joint];
+    const Joint& info = robot.joints()[robot.links()[l].joint];
     if (info.type == JointType::Prismatic) travel += info.upper - info.lower;
+  }
+  ball.lowest = ball.highest = ball.centre;
+  for (std::size_t i = turning_part; i < below_joints.size(); ++i) {
+    const int l = below_joints[i];
+    const int joint = robot.links()[l].joint;
+    const Joint& info = robot.joints()[joint];
+    if (i > turning_part) {
+      travel += info.upper - info.lower;
+      continue;
+    }
+    // No turning joint above it: its axis (in its parent's frame) keeps its direction in the base frame.
+    const Eigen::Vector3d axis = poses[robot.links()[l].parent].linear() * robot.links()[l].axis;
+    ball.lowest = ball.centre + (info.lower - configuration[joint]) * axis;
+    ball.highest = ball.centre + (info.upper - configuration[joint]) * axis;
+    if (!ball.lowest.allFinite() || !ball.highest.allFinite())
+      travel = INFINITY, ball.lowest = ball.highest = ball.centre;
   }
   ball.radius += travel;
   return ball;
@@ -114,7 +146,7 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   std::mt19937_64 generator(options.seed);
   IkResult result;
   const ReachBall ball = reachBall(robot, joints, link, seed_configuration);
-  if ((target.translation() - ball.centre).norm() > ball.radius + options.position_tolerance) {
+  if (ball.centreDistance(target.translation()) > ball.radius + options.position_tolerance) {
     result.beyond_reach = true;
     result.solve_time = elapsed();
     return result;

@@ -241,7 +241,24 @@ class GraspSampler:
         if self.object.type == "sphere":
             return np.eye(3), 2
         rotation = self.object.pose[:3, :3]
-        return rotation, int(np.argmax(np.abs(rotation[2]))) if self.object.type == "box" else 2
+        if self.object.type != "box":
+            return rotation, 2
+        # The first of the most vertical (within rounding: q and -q, or a box tilted 45 degrees,
+        # must not pick an axis by the last bit).
+        vertical = np.abs(rotation[2])
+        return rotation, int(np.flatnonzero(vertical >= vertical.max() - 1e-9)[0])
+
+    def _up_vector(self) -> np.ndarray:
+        """The up axis (_axes), pointing up. A lying cylinder's, with no up to speak of, points
+        towards the robot (the tilted approaches come from its near end), else to the robot's left,
+        so that how its quaternion is written cannot change its grasps."""
+        rotation, up = self._axes()
+        axis = rotation[:, up]
+        toward = self._toward_robot()
+        for direction in (np.array([0.0, 0.0, 1.0]), toward, np.cross([0.0, 0.0, 1.0], toward)):
+            if abs(axis @ direction) > 1e-6:
+                return axis * np.sign(axis @ direction)
+        return axis
 
     def _half_width(self, face: str) -> float:
         if self.object.type != "box":
@@ -272,7 +289,7 @@ class GraspSampler:
         if face == "front":
             return front
         side_axis = horizontal[0] if horizontal[1] == front[0] else horizontal[1]
-        up_vector = rotation[:, up] * np.sign(rotation[2, up])
+        up_vector = self._up_vector()
         # Seen from the robot (looking along -toward), its left is up x (-toward).
         left = np.cross(up_vector, -toward)
         sign = 1.0 if rotation[:, side_axis] @ left > 0 else -1.0
@@ -280,7 +297,7 @@ class GraspSampler:
 
     def _side(self, face: str, alpha: float) -> _Side:
         rotation, up = self._axes()
-        up_vector = rotation[:, up] * (np.sign(rotation[2, up]) or 1.0)
+        up_vector = self._up_vector()
         if self.object.type == "box":
             axis, sign = self._face_axis(face)
             dims = self.object.dimensions

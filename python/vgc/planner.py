@@ -524,12 +524,12 @@ def _beyond_reach(scene: Scene, joints: list, link: int, target: SceneObject) ->
     """Why no grasp of `target` can be reached, or "": every grasp puts the gripper's centre point
     inside the target, and the group cannot take it farther than its reach ball (reachBall)."""
     ball = _core.reachBall(scene.robot, joints, link, scene.start)
-    nearest = np.linalg.norm(target.position - np.asarray(ball.centre)) - target.bounding_radius()
+    nearest = ball.centreDistance(target.position) - target.bounding_radius()
     if nearest <= ball.radius:
         return ""
     return (
-        f"target '{target.id}' is out of reach: all of it is at least {nearest:.2f} m from the arm's first moving "
-        f"joint, and the gripper reaches {ball.radius:.2f} m from there"
+        f"target '{target.id}' is out of reach: all of it is at least {nearest:.2f} m from the arm's first turning "
+        f"joint, wherever the group can move that joint, and the gripper reaches {ball.radius:.2f} m from there"
     )
 
 

@@ -210,7 +210,7 @@ TEST(InverseKinematics, ReachBallHoldsEveryForwardKinematicsPosition) {
       Eigen::VectorXd q = tuck;
       const Eigen::VectorXd random = test::randomConfiguration(*robot, generator);
       for (int joint : joints) q[joint] = random[joint];
-      const double distance = (linkPose(*robot, q, gripper).translation() - ball.centre).norm();
+      const double distance = ball.centreDistance(linkPose(*robot, q, gripper).translation());
       EXPECT_LE(distance, ball.radius + 1e-12) << group;
       farthest = std::max(farthest, distance);
     }

@@ -36,7 +36,7 @@ def test_reach_ball_holds_the_reference_gripper_positions(shared, fetch):
         q = tuck.copy()
         q[joints] = rng.uniform(lower[joints], upper[joints])
         reference = reference_fk(shared / "fetch" / "fetch.urdf", dict(zip(names, q, strict=True)))
-        distances.append(np.linalg.norm(reference["gripper_link"][:3, 3] - ball.centre))
+        distances.append(ball.centreDistance(reference["gripper_link"][:3, 3]))
     assert max(distances) <= ball.radius
     # IK does not try a target just beyond the ball, and says so.
     target = np.eye(4)

@@ -127,6 +127,32 @@ def test_turned_objects_are_straddled_too(fetch, gripper, kind, dimensions, quat
         np.testing.assert_allclose(sampler.grasp("round", 0.4, 0.0, 0.3).pose, expected)
 
 
+HALF_TURN = (0.7071067811865475, 0.7071067811865476)  # sin and cos of pi / 4, as numpy rounds them
+
+
+@pytest.mark.parametrize(
+    ("quaternion", "turned"),
+    [
+        # A cylinder lying with its axis at the robot, and the same cylinder turned end over end.
+        ((0.0, HALF_TURN[0], 0.0, HALF_TURN[1]), (0.0, -HALF_TURN[0], 0.0, HALF_TURN[1])),
+        # Lying across the robot's view, end over end.
+        ((HALF_TURN[0], 0.0, 0.0, HALF_TURN[1]), (-HALF_TURN[0], 0.0, 0.0, HALF_TURN[1])),
+    ],
+)
+def test_a_lying_cylinder_has_the_same_grasps_however_its_pose_is_written(fetch, gripper, quaternion, turned):
+    # Its axis has no up: the sampler must not take one from the rounding left in the rotation's z row.
+    def sampler(xyzw):
+        can = SceneObject("target", "cylinder", (0.12, 0.03), np.array([0.8, 0.0, 0.8]), np.array(xyzw))
+        scene = Scene("test", fetch, "fetch", fetch.namedConfiguration("tuck"), "arm_with_torso", [can], "target")
+        return GraspSampler(scene, "target", gripper)
+
+    a, b = sampler(quaternion), sampler(turned)
+    for seed in range(20):
+        np.testing.assert_allclose(
+            a.sample(np.random.default_rng(seed)).pose, b.sample(np.random.default_rng(seed)).pose, atol=1e-12
+        )
+
+
 def test_faces_are_seen_from_the_robot_and_wide_ones_are_never_sampled(fetch, gripper):
     # 25 cm deep, 8 cm wide, 25 cm tall: only the front face fits between the pads.
     scene = scene_with(fetch, "box", (0.25, 0.08, 0.25), position=(0.9, 0.0, 0.9))

@@ -625,8 +625,8 @@ def test_a_target_beyond_the_arms_reach_fails_at_once(method):
 def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
     scene = vgc.load_scene("cylinder_1")
     target = scene.object("cylinder_target")
-    if case == "out of reach":  # within the reach ball (a loose bound), but out of the arm's reach
-        moved = dataclasses.replace(target, position=np.array([0.0, 1.6, 0.8]))
+    if case == "out of reach":  # within the reach ball (a bound), but above what the raised arm reaches
+        moved = dataclasses.replace(target, position=np.array([0.0, 0.0, 2.2]))
         objects = [moved if o.id == target.id else o for o in scene.objects]
     else:  # a closed box around the target: every grasp pose puts the gripper inside its walls
         shell = dataclasses.replace(target, id="shell", type="box", dimensions=(0.3, 0.3, 0.3))

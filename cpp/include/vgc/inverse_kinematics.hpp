@@ -34,17 +34,27 @@ struct IkResult {
   bool success() const { return !solutions.empty(); }  ///< At least one solution.
 };
 
-/// @brief A ball (base frame) holding every position of a link's origin.
+/// @brief A region (base frame) holding every position of a link's origin: a ball whose centre
+/// slides along a segment (where a prismatic joint above every turning one moves it, as Fetch's
+/// torso does), or stays put.
 struct ReachBall {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< The topmost moving joint's frame origin in `configuration`.
-  double radius = 0.0;                               ///< Infinite when a prismatic joint on the way is unbounded.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();   ///< The centre in `configuration`.
+  Eigen::Vector3d lowest = Eigen::Vector3d::Zero();   ///< The centre at one end of its slide (`centre` without one).
+  Eigen::Vector3d highest = Eigen::Vector3d::Zero();  ///< The centre at the slide's other end.
+  double radius = 0.0;                                ///< Infinite when a prismatic joint on the way is unbounded.
+
+  /// @brief Distance from `point` to the nearest centre the ball can have (a point is within reach
+  /// only if this is at most `radius`).
+  double centreDistance(const Eigen::Vector3d& point) const;
 };
 
 /// @brief Where `link` can reach by moving `joints` (the others as in `configuration`).
 ///
-/// The distances between the frame origins of consecutive moving joints on the way from the root
-/// to `link`, which no revolute joint changes, plus the travel of each prismatic joint: a bound,
-/// not the exact workspace.
+/// The centre is the frame origin of the topmost turning joint among `joints`, and the radius the
+/// sum of the distances between the frame origins of consecutive moving joints from there down to
+/// `link`, which no turning joint changes, plus the travel of each prismatic joint among them.
+/// The first prismatic joint above every turning one slides the centre along its axis (further
+/// ones add their travel to the radius). A bound, not the exact workspace.
 ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int link,
                     const Eigen::VectorXd& configuration);
 
