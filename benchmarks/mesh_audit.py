@@ -1,9 +1,11 @@
 """Checks every successful trajectory of a sweep against the reference Fetch meshes.
 
 For each success in a `vgc bench` trials.jsonl: no collision-mesh vertex of any link of the
-reference description (../shared/fetch) lies inside any obstacle, at any waypoint or at
---steps-between points inside each segment, with forward kinematics from the URDF text
-(tests/python/reference.py, independent of vgc). Prints one line per scene and method.
+reference description (../shared/fetch) lies inside any obstacle, and none of its collision
+spheres (the head's and the torso's) reaches into one, at any waypoint or at --steps-between
+points inside each segment, with forward kinematics from the URDF text
+(tests/python/reference.py, independent of vgc). Mesh faces between vertices are not tested.
+Prints one line per scene and method.
 
     python benchmarks/mesh_audit.py runs/paper50/trials.jsonl [--steps-between 4]
 """

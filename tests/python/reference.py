@@ -98,8 +98,22 @@ def mesh_points(fetch_dir: Path) -> dict[str, np.ndarray]:
     return points
 
 
-def _inside(obstacle: dict, points: np.ndarray) -> np.ndarray:
-    """Which points (base frame) lie strictly inside an obstacle given as in the result JSON."""
+def collision_spheres(fetch_dir: Path) -> dict[str, list[tuple[np.ndarray, float]]]:
+    """Each link's collision spheres (the reference's head and torso), centre in the link's frame
+    and radius."""
+    root = ET.parse(fetch_dir / "fetch.urdf").getroot()
+    spheres = {}
+    for link in root.findall("link"):
+        for collision in link.findall("collision"):
+            sphere = collision.find("geometry/sphere")
+            if sphere is not None:
+                entry = (origin_matrix(collision)[:3, 3], float(sphere.get("radius")))
+                spheres.setdefault(link.get("name"), []).append(entry)
+    return spheres
+
+
+def _obstacle_frame(obstacle: dict, points: np.ndarray) -> np.ndarray:
+    """Points (base frame) in the frame of an obstacle given as in the result JSON."""
     x, y, z, w = obstacle["pose"]["quaternion_xyzw"]
     rotation = np.array(
         [
@@ -108,7 +122,12 @@ def _inside(obstacle: dict, points: np.ndarray) -> np.ndarray:
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
-    local = (points - np.asarray(obstacle["pose"]["position"])) @ rotation
+    return (points - np.asarray(obstacle["pose"]["position"])) @ rotation
+
+
+def _inside(obstacle: dict, points: np.ndarray) -> np.ndarray:
+    """Which points (base frame) lie strictly inside an obstacle given as in the result JSON."""
+    local = _obstacle_frame(obstacle, points)
     dims = obstacle["dimensions"]
     if obstacle["type"] == "box":
         return np.all(np.abs(local) < np.asarray(dims) / 2, axis=1)
@@ -117,11 +136,26 @@ def _inside(obstacle: dict, points: np.ndarray) -> np.ndarray:
     return (np.linalg.norm(local[:, :2], axis=1) < dims[1]) & (np.abs(local[:, 2]) < dims[0] / 2)
 
 
+def _distance(obstacle: dict, points: np.ndarray) -> np.ndarray:
+    """Distance from each point (base frame) to an obstacle's solid, 0 inside it."""
+    local = _obstacle_frame(obstacle, points)
+    dims = obstacle["dimensions"]
+    if obstacle["type"] == "box":
+        return np.linalg.norm(np.maximum(np.abs(local) - np.asarray(dims) / 2, 0.0), axis=1)
+    if obstacle["type"] == "sphere":
+        return np.maximum(np.linalg.norm(local, axis=1) - dims[0], 0.0)
+    radial = np.maximum(np.linalg.norm(local[:, :2], axis=1) - dims[1], 0.0)
+    axial = np.maximum(np.abs(local[:, 2]) - dims[0] / 2, 0.0)
+    return np.hypot(radial, axial)
+
+
 def mesh_penetrations(fetch_dir: Path, result: dict, steps_between: int = 4) -> list[str]:
-    """Checks a planner's result JSON against the reference meshes: at every waypoint and at
-    `steps_between` points inside every segment, no mesh vertex of any link lies inside any
-    obstacle. Returns one line per offending (configuration, link, obstacle)."""
+    """Checks a planner's result JSON against the reference's collision geometry: at every
+    waypoint and at `steps_between` points inside every segment, no mesh vertex of any link lies
+    inside any obstacle, and no collision sphere (the head's, the torso's) reaches into one.
+    Returns one line per offending (configuration, link, obstacle)."""
     meshes = mesh_points(fetch_dir)
+    spheres = collision_spheres(fetch_dir)
     trajectory = np.asarray(result["trajectory"])
     problems = []
     for k in range(len(trajectory)):
@@ -134,4 +168,10 @@ def mesh_penetrations(fetch_dir: Path, result: dict, steps_between: int = 4) -> 
                 for obstacle in result["obstacles"]:
                     if np.any(_inside(obstacle, points)):
                         problems.append(f"waypoint {k} + {t:.2f}: {link} inside {obstacle['id']}")
+            for link, entries in spheres.items():
+                for centre, radius in entries:
+                    placed = (poses[link][:3, :3] @ centre + poses[link][:3, 3])[None, :]
+                    for obstacle in result["obstacles"]:
+                        if _distance(obstacle, placed)[0] < radius:
+                            problems.append(f"waypoint {k} + {t:.2f}: {link}'s sphere inside {obstacle['id']}")
     return problems

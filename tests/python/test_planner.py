@@ -10,7 +10,7 @@ import threading
 import numpy as np
 import pytest
 import vgc
-from reference import mesh_penetrations
+from reference import mesh_penetrations, reference_fk
 from test_recording import read
 from vgc import _core
 from vgc.grasps import GraspOptions, GraspSampler, scene_gripper
@@ -66,6 +66,12 @@ def test_the_mesh_check_sees_a_collision(shared, ours):
     gripper = json.loads(json.dumps(record["grasp"]["pose"]))
     record["obstacles"].append({"id": "on_gripper", "type": "sphere", "dimensions": [0.08], "pose": gripper})
     assert any("on_gripper" in line for line in mesh_penetrations(shared / "fetch", record))
+    # The reference's head is a sphere, not a mesh: a pebble at its centre is seen too.
+    values = {**record["fixed_joints"], **dict(zip(record["joint_names"], record["trajectory"][0], strict=True))}
+    head = reference_fk(shared / "fetch" / "fetch.urdf", values)["head_pan_link"] @ np.array([0.02, 0.0, 0.1, 1.0])
+    pebble = {"position": head[:3].tolist(), "quaternion_xyzw": [0.0, 0.0, 0.0, 1.0]}
+    record["obstacles"] = [{"id": "pebble", "type": "sphere", "dimensions": [0.01], "pose": pebble}]
+    assert any("head_pan_link's sphere inside pebble" in line for line in mesh_penetrations(shared / "fetch", record))
 
 
 @pytest.mark.parametrize("name", SCENES)
