@@ -47,7 +47,8 @@ def main():
                 penetrating[key] += 1
                 first.setdefault(key, f"trial {trial['trial']}: {problems[0]}")
     for key in sorted(checked):
-        print(f"{key[0]} {key[1]}: {penetrating[key]} of {checked[key]} successes with a vertex inside an obstacle")
+        found = f"{penetrating[key]} of {checked[key]} successes"
+        print(f"{key[0]} {key[1]}: {found} with a vertex or a collision sphere inside an obstacle")
         if key in first:
             print(f"  first: {first[key]}")
     print(f"in all: {sum(penetrating.values())} of {sum(checked.values())}")
