@@ -127,8 +127,6 @@ ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int
     const Eigen::Vector3d axis = poses[robot.links()[l].parent].linear() * robot.links()[l].axis;
     ball.lowest = ball.centre + (info.lower - configuration[joint]) * axis;
     ball.highest = ball.centre + (info.upper - configuration[joint]) * axis;
-    if (!ball.lowest.allFinite() || !ball.highest.allFinite())
-      travel = INFINITY, ball.lowest = ball.highest = ball.centre;
   }
   ball.radius += travel;
   return ball;

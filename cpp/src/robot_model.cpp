@@ -356,7 +356,7 @@ class RobotModelReader {
                                                     "end_effector",
                                                     "virtual_joint",
                                                     "link_sphere_approximation",
-                                                    "joint_properties"};
+                                                    "joint_property"};
     for (auto* element = robot->FirstChildElement(); element; element = element->NextSiblingElement()) {
       if (!kElements.count(element->Name())) {
         throw InvalidInput(source, element->Name(), std::string("not an SRDF element: <") + element->Name() + ">");
@@ -379,6 +379,7 @@ class RobotModelReader {
       model.passive_joints_.insert(attribute(passive, "name", "passive_joint"));
     }
     readGroups(model, robot, source, attribute, indexOf);
+    std::map<std::string, std::set<std::string>> state_groups;  // each group state's groups
     for (auto* state = robot->FirstChildElement("group_state"); state;
          state = state->NextSiblingElement("group_state")) {
       const std::string name = attribute(state, "name", "group_state");
@@ -386,17 +387,19 @@ class RobotModelReader {
       if (!model.groups_.count(group) && !model.groups_without_joints_.count(group)) {
         throw InvalidInput(source, "group_state " + name + " group", "unknown group '" + group + "'");
       }
-      if (model.named_configurations_.count(name)) {
-        throw InvalidInput(source, "group_state " + name, "a second group_state of that name");
+      // One name may serve several groups (a `home` for the arm and one for the gripper): their
+      // values together make the named configuration, and no joint may take two different ones.
+      if (!state_groups[name].insert(group).second) {
+        throw InvalidInput(source, "group_state " + name,
+                           "a second group_state of that name for group '" + group + "'");
       }
-      std::vector<std::pair<int, double>> values;
+      std::vector<std::pair<int, double>>& values = model.named_configurations_[name];
+      std::set<int> given;
       for (auto* joint = state->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
         const std::string field = "group_state " + name + " joint";
         const std::string joint_name = attribute(joint, "name", field);
         const int index = indexOf(model.joint_index_, joint_name, field);
-        for (const auto& [earlier, _] : values) {
-          if (earlier == index) throw InvalidInput(source, field + " " + joint_name, "given twice");
-        }
+        if (!given.insert(index).second) throw InvalidInput(source, field + " " + joint_name, "given twice");
         const std::string text = attribute(joint, "value", field + " " + joint_name);
         char* end = nullptr;
         const double value = std::strtod(text.c_str(), &end);
@@ -409,9 +412,15 @@ class RobotModelReader {
                              "value " + numberText(value) + " is outside the joint limits [" +
                                  numberText(limits.lower) + ", " + numberText(limits.upper) + "]");
         }
-        values.emplace_back(index, value);
+        const auto earlier =
+            std::find_if(values.begin(), values.end(), [&](const auto& v) { return v.first == index; });
+        if (earlier == values.end()) {
+          values.emplace_back(index, value);
+        } else if (earlier->second != value) {
+          throw InvalidInput(source, field + " " + joint_name,
+                             "another group_state of that name gives it " + numberText(earlier->second));
+        }
       }
-      model.named_configurations_[name] = values;
     }
     auto pairOf = [&](const tinyxml2::XMLElement* pair, const std::string& kind) {
       const int a = indexOf(model.link_index_, attribute(pair, "link1", kind), kind + " link1");
@@ -426,20 +435,21 @@ class RobotModelReader {
         if (other != link) model.allowed_.insert({std::min(link, other), std::max(link, other)});
       }
     }
-    for (auto* pair = robot->FirstChildElement("disable_collisions"); pair;
-         pair = pair->NextSiblingElement("disable_collisions")) {
-      model.allowed_.insert(pairOf(pair, "disable_collisions"));
-    }
-    // Checked again, whatever disabled it (adjacency, a default or a pair).
+    // As MoveIt builds its matrix: defaults, then enabled pairs (checked again, even adjacent
+    // links, which vgc allows by itself), then disabled pairs last.
     for (auto* pair = robot->FirstChildElement("enable_collisions"); pair;
          pair = pair->NextSiblingElement("enable_collisions")) {
       model.allowed_.erase(pairOf(pair, "enable_collisions"));
     }
+    for (auto* pair = robot->FirstChildElement("disable_collisions"); pair;
+         pair = pair->NextSiblingElement("disable_collisions")) {
+      model.allowed_.insert(pairOf(pair, "disable_collisions"));
+    }
   }
 
-  /// The SRDF's groups, as MoveIt reads them: a group's joints are those it lists, those of its
-  /// chains (base_link to tip_link), the parent joints of its links and its subgroups' joints, each
-  /// once and fixed ones left out. A group left with no joint to move is kept by name only.
+  /// The SRDF's groups: a group's joints are those it lists, those of its chains (base_link down to
+  /// tip_link), the parent joints of its links and its subgroups' joints, each once, in the order
+  /// listed, fixed ones left out. A group left with no joint to move is kept by name only.
   template <typename Attribute, typename IndexOf>
   static void readGroups(RobotModel& model, const tinyxml2::XMLElement* robot, const std::string& source,
                          const Attribute& attribute, const IndexOf& indexOf) {
@@ -448,6 +458,10 @@ class RobotModelReader {
       const std::string name = attribute(group, "name", "group");
       if (!elements.emplace(name, group).second) {
         throw InvalidInput(source, "group " + name, "a second group of that name");
+      }
+      // Subgroups are read recursively: as many groups as links bounds the depth (and the stack).
+      if (elements.size() > static_cast<std::size_t>(RobotModel::kMaxLinks)) {
+        throw InvalidInput(source, "group", "more than " + std::to_string(RobotModel::kMaxLinks) + " groups");
       }
     }
     std::map<std::string, std::vector<int>> resolved;

@@ -13,6 +13,7 @@ from . import _core
 from .errors import invalid
 from .robot import load_fetch
 from .scene import Scene, SceneObject, quaternion_from_rotation
+from .scene_io import YamlDumper
 
 KINDS = ("table", "shelf")
 
@@ -182,6 +183,6 @@ def generate_scenes(kind: str, count: int, seed: int, out: Path) -> list[Path]:
     for index in range(count):
         scene = generate_scene(kind, seed + index)
         path = out / f"{scene.name}.yaml"
-        path.write_text(yaml.safe_dump(scene_document(scene), sort_keys=False))
+        path.write_text(yaml.dump(scene_document(scene), Dumper=YamlDumper, sort_keys=False))
         paths.append(path)
     return paths

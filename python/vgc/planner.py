@@ -227,7 +227,8 @@ def _ik_goals(
     ik.time_limit = min(0.5, max(time_limit, 1e-3))
     found = _core.solveIk(scene.robot, joints, link, pose, start, ik)
     solutions = found.solutions
-    goals = [np.asarray(q)[joints] for q in solutions if not scene.collision_model.inCollision(q)]
+    model = scene.collision_model
+    goals = [np.asarray(q)[joints] for q in solutions if not model.inCollision(q)]
     # IK gives a continuous joint the angle nearest its start. RRT-Connect's space does not wrap: it
     # samples such a joint in [-pi, pi], and a goal outside widens the box it samples (on Box Shelf,
     # 41 of 50 RRT-Connect baseline queries solved instead of 46), so its goals take the angle there.

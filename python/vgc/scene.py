@@ -105,9 +105,12 @@ class SceneObject:
         norm = float(np.linalg.norm(quaternion))
         if abs(norm - 1.0) > 1e-3:
             raise invalid(source, "quaternion_xyzw", f"x y z w must have unit length, got norm {norm:.6g}")
+        quaternion = quaternion / norm
+        for array in (position, quaternion):  # read-only, as the frozen object: a Scene's collision model relies on it
+            array.setflags(write=False)
         object.__setattr__(self, "dimensions", tuple(float(v) for v in dimensions))
         object.__setattr__(self, "position", position)
-        object.__setattr__(self, "quaternion_xyzw", quaternion / norm)
+        object.__setattr__(self, "quaternion_xyzw", quaternion)
 
     def shape(self) -> _core.Shape:
         d = self.dimensions

@@ -66,11 +66,17 @@ class YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
         return super().construct_mapping(node, deep)
 
 
-YamlLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+class YamlDumper(yaml.SafeDumper):
+    """yaml.SafeDumper that quotes the strings YamlLoader would read as floats (an id '1e5')."""
+
+
+# YAML 1.2's floats with an exponent and no decimal point, which YAML 1.1 leaves strings.
+for _yaml_class in (YamlLoader, YamlDumper):
+    _yaml_class.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+        list("-+0123456789"),
+    )
 
 
 def read_yaml(path) -> object:

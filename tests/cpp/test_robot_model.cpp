@@ -157,7 +157,11 @@ TEST(RobotModel, SrdfGroupsAndPairsAreReadAsMoveItReadsThem) {
       "<disable_default_collisions link='l3'/>"
       "<enable_collisions link1='l1' link2='l3'/>"
       "<enable_collisions link1='l1' link2='l2'/>"  // adjacent, checked all the same
-      "<end_effector name='hand' parent_link='l3' group='tool'/>");
+      "<enable_collisions link1='base' link2='l2'/><disable_collisions link1='base' link2='l2'/>"  // disabled last
+      "<group_state name='home' group='middle'><joint name='b' value='0.5'/></group_state>"
+      "<group_state name='home' group='whole'><joint name='a' value='0.25'/><joint name='b' value='0.5'/></group_state>"
+      "<end_effector name='hand' parent_link='l3' group='tool'/>"
+      "<joint_property joint_name='a' property_name='angular_distance_weight' value='0.5'/>");
   const auto joint = [&](const char* name) { return robot.jointIndex(name); };
   EXPECT_EQ(robot.group("middle"), (std::vector<int>{joint("b")}));
   EXPECT_EQ(robot.group("nested"), (std::vector<int>{joint("b"), joint("c")}));
@@ -174,7 +178,13 @@ TEST(RobotModel, SrdfGroupsAndPairsAreReadAsMoveItReadsThem) {
   EXPECT_FALSE(robot.isCollisionAllowed(link("l1"), link("l3")));  // enabled again
   EXPECT_FALSE(robot.isCollisionAllowed(link("l1"), link("l2")));
   EXPECT_TRUE(robot.isCollisionAllowed(link("base"), link("l1")));  // adjacent
-  EXPECT_FALSE(robot.isCollisionAllowed(link("base"), link("l2")));
+  EXPECT_TRUE(robot.isCollisionAllowed(link("base"), link("l2")));
+  EXPECT_FALSE(robot.isCollisionAllowed(link("l2"), link("tool")));
+  // One name for two groups: their values together.
+  const Eigen::VectorXd home = robot.namedConfiguration("home");
+  EXPECT_EQ(home[joint("a")], 0.25);
+  EXPECT_EQ(home[joint("b")], 0.5);
+  EXPECT_EQ(home[joint("c")], 0.0);
 }
 
 TEST(RobotModel, SrdfThatWouldBeMisreadNamesTheField) {
@@ -197,6 +207,15 @@ TEST(RobotModel, SrdfThatWouldBeMisreadNamesTheField) {
                     "group_state s");
   expectSrdfInvalid(group + "<group_state name='s' group='arm'><joint name='a' value='0'/></group_state>",
                     "group_state s group");
+  expectSrdfInvalid(group +
+                        "<group name='h'><joint name='b'/></group>"
+                        "<group_state name='s' group='g'><joint name='b' value='0.1'/></group_state>"
+                        "<group_state name='s' group='h'><joint name='b' value='0.2'/></group_state>",
+                    "group_state s joint b");
+  std::string many;
+  for (int i = 0; i <= RobotModel::kMaxLinks; ++i)
+    many += "<group name='g" + std::to_string(i) + "'><joint name='a'/></group>";
+  expectSrdfInvalid(many, "group");
   expectSrdfInvalid("<enable_collisions link1='l1' link2='nope'/>", "enable_collisions link2");
   expectInvalid(twoLinkUrdf("<axis xyz='0 0 1'/><mimic joint='j'/>"), "joint j mimic");
 }

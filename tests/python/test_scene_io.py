@@ -121,6 +121,12 @@ def test_a_fixed_grasp_the_sampler_could_draw_loads(tmp_path):
     assert scene.fixed_grasp == {**grasp, "alpha": 0.0}
 
 
+def test_strings_that_read_as_numbers_are_written_quoted(tmp_path):
+    data = {**base_scene(), "name": "1e5"}
+    path = write(tmp_path, yaml.dump(data, Dumper=vgc.scene_io.YamlDumper))
+    assert vgc.load_scene(path).name == "1e5"
+
+
 def test_numbers_without_a_decimal_point_are_read_as_yaml_1_2_reads_them(tmp_path):
     text = yaml.safe_dump(base_scene()).replace("target: box", "target: box\nnote: 1e-5")
     assert "note: 1e-5" in text and vgc.scene_io.read_yaml(write(tmp_path, text))["note"] == 1e-5
@@ -381,6 +387,8 @@ def test_the_collision_model_follows_the_objects_as_they_change():
     assert not scene.collision_model.inCollision(scene.start)
     model = scene.collision_model
     assert scene.collision_model is model  # unchanged objects: the model is built once
+    with pytest.raises(ValueError):  # nor can an object change under it
+        scene.objects[0].position[0] += 1.0
 
 
 def test_hand_built_scenes_are_checked():

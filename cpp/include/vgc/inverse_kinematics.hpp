@@ -41,7 +41,7 @@ struct ReachBall {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();   ///< The centre in `configuration`.
   Eigen::Vector3d lowest = Eigen::Vector3d::Zero();   ///< The centre at one end of its slide (`centre` without one).
   Eigen::Vector3d highest = Eigen::Vector3d::Zero();  ///< The centre at the slide's other end.
-  double radius = 0.0;                                ///< Infinite when a prismatic joint on the way is unbounded.
+  double radius = 0.0;                                ///< How far from its centre the link's origin can be (m).
 
   /// @brief Distance from `point` to the nearest centre the ball can have (a point is within reach
   /// only if this is at most `radius`).
