@@ -13,14 +13,20 @@ std::string twoLinkUrdf(const std::string& joint_extra, const std::string& link_
          R"(<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
 }
 
-void expectInvalid(const std::string& urdf, const std::string& field_part) {
+/// Loading `urdf` and `srdf` raises InvalidInput from `source` on a field holding `field_part`.
+void expectRejected(const std::string& urdf, const std::string& srdf, const std::string& source,
+                    const std::string& field_part) {
   try {
-    RobotModel::fromUrdf(urdf, "", "test.urdf");
-    FAIL() << "accepted: " << urdf;
+    RobotModel::fromUrdf(urdf, srdf, "test.urdf");
+    FAIL() << "accepted: " << urdf << srdf;
   } catch (const InvalidInput& error) {
-    EXPECT_EQ(error.source(), "test.urdf");
+    EXPECT_EQ(error.source(), source);
     EXPECT_NE(error.field().find(field_part), std::string::npos) << error.what();
   }
+}
+
+void expectInvalid(const std::string& urdf, const std::string& field_part) {
+  expectRejected(urdf, "", "test.urdf", field_part);
 }
 
 }  // namespace
@@ -132,18 +138,12 @@ std::string chainUrdf() {
   return urdf + "<joint name='f' type='fixed'><parent link='l3'/><child link='tool'/></joint></robot>";
 }
 
-RobotModel chainWithSrdf(const std::string& body) {
-  return RobotModel::fromUrdf(chainUrdf(), "<robot name='chain'>" + body + "</robot>", "chain");
-}
+std::string srdf(const std::string& body) { return "<robot name='chain'>" + body + "</robot>"; }
+
+RobotModel chainWithSrdf(const std::string& body) { return RobotModel::fromUrdf(chainUrdf(), srdf(body), "test.urdf"); }
 
 void expectSrdfInvalid(const std::string& body, const std::string& field_part) {
-  try {
-    chainWithSrdf(body);
-    FAIL() << "accepted: " << body;
-  } catch (const InvalidInput& error) {
-    EXPECT_EQ(error.source(), "chain (srdf)");
-    EXPECT_NE(error.field().find(field_part), std::string::npos) << error.what();
-  }
+  expectRejected(chainUrdf(), srdf(body), "test.urdf (srdf)", field_part);
 }
 
 }  // namespace
