@@ -42,10 +42,10 @@ def builtin_scene_names() -> list[str]:
 
 
 class YamlLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
-    """yaml.SafeLoader, parsed by libyaml where PyYAML has it (PyYAML's own parser took 26 s for a
-    2,000-object PlanningScene), that refuses a key given twice in one mapping (PyYAML keeps the
-    last one: a second `target:` would silently win), and reads 1e-3 as a float, as YAML 1.2 does
-    (YAML 1.1, PyYAML's, needs a dot: 1.0e-3)."""
+    """yaml.SafeLoader, parsed by libyaml where PyYAML has it (PyYAML's own parser took 4.1 s for a
+    2,000-object PlanningScene, libyaml 0.6 s), that refuses a key given twice in one mapping
+    (PyYAML keeps the last one: a second `target:` would silently win), and reads 1e-3 as a float,
+    as YAML 1.2 does (YAML 1.1, PyYAML's, needs a dot: 1.0e-3)."""
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
