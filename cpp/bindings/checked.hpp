@@ -144,6 +144,8 @@ struct type_caster<int> : NumberWithoutBool<int, long long> {};
 template <>
 struct type_caster<unsigned int> : NumberWithoutBool<unsigned int, unsigned long long> {};
 template <>
+struct type_caster<unsigned long> : NumberWithoutBool<unsigned long, unsigned long long> {};  // std::uint64_t
+template <>
 struct type_caster<double> : NumberWithoutBool<double, long double> {};
 
 /// Before the call: every argument but self must hold only numbers where it holds arrays or lists.

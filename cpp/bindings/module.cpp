@@ -147,6 +147,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readwrite("seed", &IkOptions::seed);
 
   Class<IkResult>(m, "IkResult")
+      .def_readonly("status", &IkResult::status)
       .def_readonly("solutions", &IkResult::solutions)
       .def_readonly("beyond_reach", &IkResult::beyond_reach)
       .def_readonly("timed_out", &IkResult::timed_out)
@@ -250,16 +251,19 @@ PYBIND11_MODULE(_core, core) {
 
   m.def("trajectoryCost", &trajectoryCost, py::arg("trajectory"), py::arg("weights") = CostWeights());
 
-  Class<TrajOptGoal>(m, "TrajOptGoal")
-      .def_static("jointGoal", &TrajOptGoal::jointGoal, py::arg("joints"))
+  Class<TrajOptGoal> trajopt_goal(m, "TrajOptGoal");
+  py::enum_<TrajOptGoal::Kind>(trajopt_goal, "Kind")
+      .value("Joints", TrajOptGoal::Kind::Joints)
+      .value("Pose", TrajOptGoal::Kind::Pose);
+  trajopt_goal.def_static("jointGoal", &TrajOptGoal::jointGoal, py::arg("joints"))
       .def_static(
           "poseGoal",
           [](int link, const Eigen::Matrix4d& pose) { return TrajOptGoal::poseGoal(link, fromMatrix(pose)); },
           py::arg("link"), py::arg("pose"))
+      .def_readonly("kind", &TrajOptGoal::kind)
       .def_readonly("joints", &TrajOptGoal::joints)
       .def_readonly("link", &TrajOptGoal::link)
-      .def_property_readonly("pose", [](const TrajOptGoal& g) { return toMatrix(g.pose); })
-      .def_property_readonly("is_pose", [](const TrajOptGoal& g) { return g.kind == TrajOptGoal::Kind::Pose; });
+      .def_property_readonly("pose", [](const TrajOptGoal& g) { return toMatrix(g.pose); });
 
   Class<TrajOptOptions>(m, "TrajOptOptions")
       .def(py::init<>())

@@ -146,6 +146,7 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
   const ReachBall ball = reachBall(robot, joints, link, seed_configuration);
   if (ball.centreDistance(target.translation()) > ball.radius + options.position_tolerance) {
     result.beyond_reach = true;
+    result.status = "beyond_reach";
     result.solve_time = elapsed();
     return result;
   }
@@ -231,6 +232,7 @@ IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int li
     if (isDistinct(result.solutions, q, options.distinct_tolerance)) result.solutions.push_back(q);
     if (static_cast<int>(result.solutions.size()) >= options.max_solutions) break;
   }
+  result.status = result.success() ? "solved" : result.timed_out ? "time_limit" : "no_solution";
   result.solve_time = elapsed();
   return result;
 }

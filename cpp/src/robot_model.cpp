@@ -294,7 +294,6 @@ class RobotModelReader {
           throw InvalidInput(source, field, "floating and planar joints are not supported");
       }
     }
-    entry.segment = KDL::Segment(link.name, kdl_joint, origin);
     entry.origin = origin;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) entry.origin_pose.linear()(r, c) = origin.M(r, c);
@@ -309,7 +308,7 @@ class RobotModelReader {
         if (entry.axis == Eigen::Vector3d::Unit(k)) entry.axis_index = k;
       }
     }
-    if (parent >= 0) model.tree_.addSegment(entry.segment, model.links_[parent].name);
+    if (parent >= 0) model.tree_.addSegment(KDL::Segment(link.name, kdl_joint, origin), model.links_[parent].name);
     for (std::size_t i = 0; i < link.collision_array.size(); ++i) {
       const auto& collision = link.collision_array[i];
       const std::string field = "link " + link.name + " collision " + std::to_string(i);

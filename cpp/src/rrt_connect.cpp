@@ -122,6 +122,11 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     for (int j = 0; j < m; ++j) q[joints[j]] = values[j];
     return q;
   };
+  auto withinLimits = [&](const Eigen::VectorXd& group) {
+    Eigen::VectorXd q = start;
+    for (int j = 0; j < m; ++j) q[joints[j]] = group[j];
+    return robot.withinLimits(q);
+  };
   auto space = std::make_shared<ob::RealVectorStateSpace>(m);
   ob::RealVectorBounds bounds(m);
   for (int j = 0; j < m; ++j) {
@@ -129,7 +134,11 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     double lower = std::isfinite(joint.lower) ? joint.lower : -M_PI;
     double upper = std::isfinite(joint.upper) ? joint.upper : M_PI;
     lower = std::min(lower, start[joints[j]]), upper = std::max(upper, start[joints[j]]);
-    for (const auto& goal : goals) lower = std::min(lower, goal[j]), upper = std::max(upper, goal[j]);
+    // A continuous joint's start or goal may lie outside the [-pi, pi] it is sampled in. A goal
+    // beyond a limit is invalid, and does not widen the box.
+    for (const auto& goal : goals) {
+      if (withinLimits(goal)) lower = std::min(lower, goal[j]), upper = std::max(upper, goal[j]);
+    }
     bounds.setLow(j, lower);
     bounds.setHigh(j, upper);
   }
@@ -277,9 +286,14 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   robot.checkJoints(joints, "planRrtConnect");
   const int m = static_cast<int>(joints.size());
   if (goals.empty()) throw InvalidInput("planRrtConnect", "goals", "no goal configuration");
-  for (const auto& goal : goals) {
+  for (std::size_t g = 0; g < goals.size(); ++g) {
+    const Eigen::VectorXd& goal = goals[g];
+    const std::string field = "goals[" + std::to_string(g) + "]";
     if (goal.size() != m || !goal.allFinite()) {
-      throw InvalidInput("planRrtConnect", "goals", "each goal needs " + std::to_string(m) + " finite values");
+      throw InvalidInput("planRrtConnect", field, "needs " + std::to_string(m) + " finite values");
+    }
+    if (goal.cwiseAbs().maxCoeff() > kMaxExtent) {
+      throw InvalidInput("planRrtConnect", field, "a value is beyond +-" + numberText(kMaxExtent));
     }
   }
   checkOptions(options);

@@ -327,8 +327,10 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       ik.orientation_tolerance = 0.5 * options.orientation_tolerance;
       const IkResult solutions = solveIk(robot, joints, goal.link, goal.pose, start, ik);
       // The optimiser cannot reach a pose that IK (which ignores obstacles) cannot.
-      if (solutions.solutions.empty() && elapsed() >= options.time_limit) {
-        result.status = "time_limit";  // the budget ended the search: whether IK can reach it is unknown
+      // IK's share of the budget, or the whole budget, ended the search: whether IK can reach the
+      // pose is unknown.
+      if (solutions.solutions.empty() && (solutions.timed_out || elapsed() >= options.time_limit)) {
+        result.status = "time_limit";
         result.message = "the time limit ran out during IK for the goal pose";
         result.solve_time = elapsed();
         return result;
@@ -394,6 +396,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   if (!qp_solver.ready()) {
     result.status = "ipopt_initialisation_failed";
     result.message = "Ipopt could not be initialised";
+    result.solve_time = elapsed();
     return result;
   }
   // TrajOpt's sequential convex optimisation: l1 penalties on the violations, a trust region on the

@@ -149,7 +149,8 @@ def generate_scene(kind: str, seed: int, attempts: int = 20) -> Scene:
         if start is None:
             continue
         scene = replace(scene, start=start)
-        result = plan(scene, method="vg_multi", seed=seed * 1000 + attempt, options=planner_options(multi_grasps=8))
+        plan_seed = (seed * 1000 + attempt) % 2**32  # plan's seeds are 32-bit, the scene's may be any
+        result = plan(scene, method="vg_multi", seed=plan_seed, options=planner_options(multi_grasps=8))
         if result.success:
             grasp = result.details["grasp"]
             fixed = {k: grasp[k] for k in ("face", "theta", "s", "alpha")}

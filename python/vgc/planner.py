@@ -112,7 +112,7 @@ class _Run:
 
 @dataclass(frozen=True)
 class _Outcome:
-    """What a TrajOpt run found, as plain data (it crosses process boundaries)."""
+    """What a TrajOpt run found, as plain data."""
 
     success: bool
     status: str
@@ -672,6 +672,8 @@ def _rrt_connect(query: _Query):
                 "status": "grasp_unreachable",
             }
         )
+    if not goals and query.remaining() <= 0:
+        return None, None, "time_limit", "the time limit ran out before a grasp had a collision-free IK solution"
     if not goals:
         return None, None, "grasp_unreachable", "no collision-free IK solution for the sampled grasp"
     budget = min(query.options.rrt_time_limit, query.remaining())

@@ -153,6 +153,7 @@ TEST(InverseKinematics, UnreachablePoseFails) {
   const auto beyond = solveIk(*robot, robot->group("arm"), gripper, far, tuck, options);
   EXPECT_FALSE(beyond.success());
   EXPECT_TRUE(beyond.beyond_reach);
+  EXPECT_EQ(beyond.status, "beyond_reach");
   EXPECT_EQ(beyond.attempts, 0);
   // Inside the ball but below the floor and upside down: every attempt runs and fails.
   Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
@@ -161,6 +162,7 @@ TEST(InverseKinematics, UnreachablePoseFails) {
   EXPECT_FALSE(failed.success());
   EXPECT_FALSE(failed.beyond_reach);
   EXPECT_FALSE(failed.timed_out);
+  EXPECT_EQ(failed.status, "no_solution");
   EXPECT_EQ(failed.attempts, 5);
 }
 
@@ -188,11 +190,13 @@ TEST(InverseKinematics, GivesUpOnlyWhileNoAttemptHasFoundASolution) {
   options.max_solutions = 1000;
   const IkResult reachable = solveIk(*robot, joints, gripper, linkPose(*robot, q, gripper), q, options);
   ASSERT_TRUE(reachable.success());
+  EXPECT_EQ(reachable.status, "solved");
   EXPECT_EQ(reachable.attempts, 40);
   // The clock, not the attempts, ends a search with a budget too small for a second attempt.
   options.time_limit = 1e-9;
   const IkResult out_of_time = solveIk(*robot, joints, gripper, inside, tuck, options);
   EXPECT_TRUE(out_of_time.timed_out);
+  EXPECT_EQ(out_of_time.status, "time_limit");
   EXPECT_EQ(out_of_time.attempts, 1);
 }
 

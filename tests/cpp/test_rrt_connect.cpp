@@ -182,6 +182,29 @@ TEST_P(RrtConnectPlanners, InvalidGoalsAndStartsAreReported) {
   EXPECT_THROW(planRrtConnect(blocked, joints, start, {Eigen::VectorXd::Zero(3)}), InvalidInput);
 }
 
+TEST_P(RrtConnectPlanners, AGoalBeyondALimitIsDroppedAndLeavesTheSearchAsItWas) {
+  const ShelfProblem problem;
+  const auto& [robot, model, joints, start, goal] = problem;
+  RrtConnectOptions options = this->options();
+  options.seed = 7;
+  options.time_limit = 60.0;  // the same samples: the clock must not stop either search
+  Eigen::VectorXd beyond = goal;
+  beyond[2] = robot->joints()[joints[2]].upper + 2.0;  // the shoulder lift, which has limits
+  const RrtConnectResult alone = planRrtConnect(model, joints, start, {goal}, options);
+  const RrtConnectResult both = planRrtConnect(model, joints, start, {beyond, goal}, options);
+  ASSERT_TRUE(alone.success) << alone.status;
+  ASSERT_TRUE(both.success) << both.status;
+  EXPECT_EQ(both.goal_index, 1);
+  EXPECT_EQ(both.trajectory, alone.trajectory);  // the sampled box was not widened towards it
+  beyond[2] = 1e300;
+  try {
+    planRrtConnect(model, joints, start, {goal, beyond}, options);
+    ADD_FAILURE() << "a goal at 1e300 was accepted";
+  } catch (const InvalidInput& error) {
+    EXPECT_EQ(error.field(), "goals[1]");
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(OmplAndDynamicDomain, RrtConnectPlanners, ::testing::Bool());
 
 TEST(RrtConnect, OutOfRangeOptionsNameTheField) {

@@ -1142,6 +1142,7 @@ def test_a_bool_is_no_number_for_the_core():
             (_core.TrajOptOptions(), "safety_distance"),
             (_core.RrtConnectOptions(), "seed"),
             (_core.IkOptions(), "max_solutions"),
+            (_core.IkOptions(), "seed"),
         ):
             assert_rejected(attempt("setter", setattr, options, name, value), name, type(options).__name__)
         assert_rejected(attempt("linkPose", _core.linkPose, FETCH, tuck, value), "link")

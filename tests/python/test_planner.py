@@ -244,7 +244,8 @@ def test_a_start_in_collision_fails_at_once():
     blocked = dataclasses.replace(scene, objects=[*scene.objects, inside])
     result = plan(blocked, method="ours")
     assert not result.success and result.status == "invalid_start"
-    assert "collision" in result.message and result.planning_time_s < 0.5
+    assert "collision" in result.message
+    assert result.details["trajopt_runs"] == 0 and result.details["iterations"] == []  # nothing was tried
     assert "'block' overlap by" in result.message  # the 2 m block round the base is the deepest
 
 

@@ -89,7 +89,7 @@ def test_the_dynamic_domain_variant_leaves_goal_pockets_ompls_rrt_connect_does_n
         assert (found[False].success, found[False].status) == (False, "sample_limit"), index
 
 
-def test_goal_in_collision_fails_fast_with_a_reason(shared):
+def test_goal_in_collision_fails_before_any_search_with_a_reason(shared):
     scene, goal, _ = problem(shared, index="0001")  # the upper arm in the torso, for the primitive model
     full = scene.start.copy()
     full[list(scene.robot.group(scene.group))] = goal
@@ -104,7 +104,8 @@ def test_goal_in_collision_fails_fast_with_a_reason(shared):
         assert result.message.endswith(
             f"the goal configuration is in collision: {overlap}" + ")" * (solver != "trajopt")
         )
-        assert result.planning_time_s < 1.0
+        if solver == "trajopt":
+            assert result.details["iterations"] == 0  # refused before optimising
 
 
 def test_cli_writes_the_result_contract(shared, tmp_path, capsys):

@@ -1,4 +1,5 @@
-"""The solvers run from Python threads (the GIL is released) and give the serial answers."""
+"""The solvers give the serial answers when Python threads call them at once (the bindings release
+the GIL, so the calls overlap; this checks that they share no state)."""
 
 import threading
 

@@ -40,6 +40,7 @@ class CollisionModel {
  public:
   /// @brief A world of `objects`; throws InvalidInput on duplicate ids or bad shapes.
   CollisionModel(std::shared_ptr<const RobotModel> robot, std::vector<WorldObject> objects);
+  /// @brief Defined where FCL's types are complete.
   ~CollisionModel();
   CollisionModel(const CollisionModel&) = delete;
   CollisionModel& operator=(const CollisionModel&) = delete;

@@ -12,7 +12,12 @@ namespace vgc {
 constexpr double kMaxExtent = 1e4;
 
 /// @brief The primitive shape kinds vgc collides.
-enum class ShapeType { Box, Sphere, Cylinder, Capsule };
+enum class ShapeType {
+  Box,       ///< A cuboid: `box_size`.
+  Sphere,    ///< A ball: `radius`.
+  Cylinder,  ///< A cylinder along z: `radius` and `length`.
+  Capsule    ///< A segment along z swept by a sphere: `radius` and `length`.
+};
 
 /// @brief A primitive centred at its frame's origin; cylinders and capsules lie along z.
 struct Shape {

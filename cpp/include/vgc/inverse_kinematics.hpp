@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "vgc/robot_model.hpp"
@@ -20,11 +21,13 @@ struct IkOptions {
   double orientation_tolerance = 1e-4;     ///< Accepted rotation error (rad).
   double distinct_tolerance = 1e-2;        ///< Solutions whose joints all differ by less (rad or m) are one.
   double time_limit = 1.0;                 ///< Wall-clock budget (s).
-  std::uint64_t seed = 0;                  ///< Seed of the restart generator; equal seeds give equal results.
+  std::uint64_t seed = 0;                  ///< Seed of the restart generator; equal seeds give equal results
+                                           ///< unless `time_limit` cuts the search short.
 };
 
 /// @brief What solveIk found.
 struct IkResult {
+  std::string status;  ///< "solved" (a solution at least), "beyond_reach", "time_limit" or "no_solution".
   std::vector<Eigen::VectorXd> solutions;              ///< Full configurations reaching the target, in order found.
   bool beyond_reach = false;                           ///< The target lies outside reachBall: no attempt was made.
   bool timed_out = false;                              ///< The time limit ended the search before its attempts did.

@@ -1,6 +1,6 @@
 #pragma once
 /// @file kinematics.hpp
-/// @brief Forward kinematics and geometric Jacobians over a RobotModel's KDL segments.
+/// @brief Forward kinematics and geometric Jacobians over the link frames a RobotModel takes from its KDL tree.
 
 #include <Eigen/Geometry>
 #include <vector>

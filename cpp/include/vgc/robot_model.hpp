@@ -15,7 +15,11 @@
 namespace vgc {
 
 /// @brief The movable joint kinds.
-enum class JointType { Revolute, Continuous, Prismatic };
+enum class JointType {
+  Revolute,    ///< Turns about its axis between limits.
+  Continuous,  ///< Turns about its axis without limits.
+  Prismatic    ///< Slides along its axis between limits.
+};
 
 /// @brief A movable joint; its index is its position in the configuration vector.
 struct Joint {
@@ -33,7 +37,6 @@ struct Link {
   int parent = -1;           ///< Parent link index (-1 for the root).
   int joint = -1;            ///< Index of the movable joint above this link (-1 if fixed or root).
   std::string parent_joint;  ///< Name of the URDF joint above this link (empty for the root).
-  KDL::Segment segment;      ///< Joint and fixed offset from the parent link frame.
   KDL::Frame origin;         ///< This link's frame in its parent's with the joint at zero.
   Eigen::Isometry3d origin_pose = Eigen::Isometry3d::Identity();  ///< `origin` as Eigen (forward kinematics).
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();  ///< Movable joint: unit axis, parent frame, through the origin.
@@ -64,7 +67,8 @@ class RobotModel {
   const std::vector<Joint>& joints() const { return joints_; }
   /// @brief Number of movable joints (the configuration size).
   int dof() const { return static_cast<int>(joints_.size()); }
-  /// @brief The KDL tree built from the URDF.
+  /// @brief The KDL tree built from the URDF, which links() copy their frames and axes from. Not for
+  /// threads that share the robot: KDL's joints cache their last rotation (see link_pose.hpp).
   const KDL::Tree& tree() const { return tree_; }
 
   /// @brief Index of a link; throws InvalidInput naming `field` when unknown.

@@ -23,7 +23,11 @@ double trajectoryCost(const Eigen::MatrixXd& trajectory, const CostWeights& weig
 
 /// @brief Where the trajectory must end: a joint configuration of the group, or a link pose.
 struct TrajOptGoal {
-  enum class Kind { Joints, Pose };
+  /// @brief The two kinds of goal.
+  enum class Kind {
+    Joints,  ///< A configuration of the group: `joints`.
+    Pose     ///< A pose of `link`: `pose`.
+  };
   Kind kind = Kind::Joints;                                ///< Which kind of goal.
   Eigen::VectorXd joints;                                  ///< Joint goal, in group order.
   int link = -1;                                           ///< Pose goal: the link that must reach `pose`.
@@ -42,7 +46,8 @@ constexpr int kMaxTrajOptWaypoints = 1000;
 struct TrajOptOptions {
   CostWeights weights;                           ///< Cost weights (the reported cost always uses 1, 1, 1).
   double safety_distance = 0.01;                 ///< d_safe: every pair keeps at least this signed distance (m).
-  std::map<int, double> object_safety_distance;  ///< d_safe per world object index (e.g. a grasp target).
+  std::map<int, double> object_safety_distance;  ///< d_safe per world object index (e.g. a grasp target);
+                                                 ///< default empty: every object takes `safety_distance`.
   double activation_margin = 0.03;               ///< Distances are computed up to d_safe plus this (m).
   int interpolation_steps = 2;                   ///< Collision constraints at this many points between waypoints.
   double position_tolerance = 1e-3;              ///< Pose goal: allowed position error (m, per axis).
@@ -64,16 +69,18 @@ struct TrajOptOptions {
 
 /// @brief What solveTrajOpt found. Violations are maxima over the whole trajectory.
 struct TrajOptResult {
-  bool success = false;                 ///< Violations within the tolerance and the dense check passed.
-  std::string status;  ///< converged; max_iterations or time_limit; violation_above_tolerance or dense_check_failed
-                       ///< (converged to a point that fails); or why the call stopped before optimising.
-  std::string message;                  ///< Why it failed (empty on success).
+  bool success = false;  ///< Violations within the tolerance and the dense check passed.
+  std::string status;    ///< converged; max_iterations or time_limit; violation_above_tolerance or dense_check_failed
+                         ///< (converged to a point that fails); or why the call stopped before optimising.
+  std::string message;   ///< Why it failed (empty on success).
   Eigen::MatrixXd trajectory;           ///< N x joints, group order; row 0 is the start.
   double cost = 0.0;                    ///< trajectoryCost with unit weights.
   int iterations = 0;                   ///< SQP iterations (each linearises the constraints once).
   int solves = 0;                       ///< Convex subproblems solved (Ipopt QP solves).
   double solve_time = 0.0;              ///< Wall-clock time (s).
-  double collision_violation = 0.0;     ///< max(0, d_safe - signed distance) at the sampled points (m).
+  double collision_violation = 0.0;     ///< Largest shortfall of a signed distance from its required clearance
+                                        ///< at the sampled points (m): d_safe or the object's own, capped at
+                                        ///< half the pair's clearance at the start or goal.
   double goal_position_error = 0.0;     ///< Pose goal: final position error (m); joint goal: max joint error.
   double goal_orientation_error = 0.0;  ///< Pose goal: final rotation error (rad).
   double joint_limit_violation = 0.0;   ///< Largest joint-limit excess.
