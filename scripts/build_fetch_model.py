@@ -2,8 +2,8 @@
 
 The reference description (``../shared/fetch/fetch.urdf``) gives the kinematic numbers and
 the collision meshes. Every mesh is replaced by the primitives (box, capsule, cylinder) of
-least volume, among a set of candidates, that hold every vertex to within 4 mm (the gripper
-and fingers: every vertex, plus 1 mm).
+least volume, among a set of candidates, that hold every vertex with 0.1 mm to spare (the
+gripper and fingers with 1 mm).
 Run from the project root; it rewrites ``python/vgc/data/fetch/fetch.urdf``.
 """
 
@@ -19,10 +19,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from stl import read_stl_triangles  # noqa: E402
 
-# Metres added to every fitted primitive. Negative: vertices may lie up to 4 mm outside (the
-# model's contract allows 5 mm), which keeps the arm links from swelling at joint housings.
-MARGIN = -0.004
-ALLOWED_OUTSIDE = 0.005
+# Metres added to every fitted primitive: the primitives enclose the meshes, so that a
+# configuration clear in the model is clear for the reference robot.
+MARGIN = 0.0001
 # The gripper makes the grasp: its primitives enclose every vertex, with a 1 mm margin.
 CONTACT_LINKS = {"gripper_link", "l_gripper_finger_link", "r_gripper_finger_link"}
 CONTACT_MARGIN = 0.001
@@ -228,7 +227,7 @@ def main():
             for index, shape in enumerate(shapes):
                 outside = np.minimum(outside, outside_distance(shape, points))
                 link.append(collision_element(shape, f"{link.get('name')}_{shape['type']}_{index}"))
-            assert outside.max() <= ALLOWED_OUTSIDE, link.get("name")
+            assert outside.max() == 0.0, link.get("name")
             hull = ", ".join(s["type"] for s in shapes)
             print(f"{link.get('name'):28s} {len(points):4d} vertices -> {hull} ({volume * 1e3:.2f} L)")
     for material in root.findall("material"):

@@ -557,11 +557,13 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   if (!result.success && result.status == "converged") {
     result.status = result.constraint_violation > tolerance ? "violation_above_tolerance" : "dense_check_failed";
   }
-  if (!result.success) {
-    result.message = !check.valid && !failed_in_time
-                         ? "dense check: " + check.reason
-                         : "constraint violation " + std::to_string(result.constraint_violation) +
-                               " exceeds the tolerance " + std::to_string(tolerance) + " (" + result.status + ")";
+  // The message names every reason: a violation beyond the tolerance, and what the dense check found.
+  if (result.constraint_violation > tolerance) {
+    result.message = "constraint violation " + std::to_string(result.constraint_violation) + " exceeds the tolerance " +
+                     std::to_string(tolerance) + " (" + result.status + ")";
+  }
+  if (!check.valid && !failed_in_time) {
+    result.message += (result.message.empty() ? "" : "; ") + std::string("dense check: ") + check.reason;
   }
   result.solve_time = elapsed();
   return result;

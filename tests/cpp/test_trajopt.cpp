@@ -230,8 +230,10 @@ TEST(TrajOpt, ImpossibleProblemFailsWithAReason) {
       solveTrajOpt(model, {0}, Eigen::VectorXd::Constant(1, -1.0),
                    TrajOptGoal::jointGoal(Eigen::VectorXd::Constant(1, 1.0)), Eigen::MatrixXd(), 1e-3, 10);
   EXPECT_FALSE(result.success);
-  EXPECT_FALSE(result.message.empty());
   EXPECT_GT(result.constraint_violation, 1e-3);
+  // Both reasons: the violation, and where the dense check found the trajectory in the wall.
+  EXPECT_NE(result.message.find("exceeds the tolerance"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find("; dense check: "), std::string::npos) << result.message;
 }
 
 TEST(TrajOpt, APenaltyThatLeavesACollisionEndsTheCallUnlessDenserSamplesAreAsked) {

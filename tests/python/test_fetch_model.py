@@ -76,7 +76,8 @@ def test_primitives_enclose_every_reference_mesh_vertex(shared, fetch):
             primitives = fetch.links[fetch.linkIndex(link.get("name"))].collision
             assert primitives, link.get("name")
             outside = np.min([outside_distance(p, points) for p in primitives], axis=0)
-            assert outside.max() <= 0.005, f"{link.get('name')}: a vertex lies {outside.max() * 1000:.1f} mm outside"
+            # Enclosed: clear in the model is clear for the reference robot (1e-6: the file's digits).
+            assert outside.max() <= 1e-6, f"{link.get('name')}: a vertex lies {outside.max() * 1000:.3f} mm outside"
             checked += len(points)
     assert checked > 1000
 

@@ -367,9 +367,9 @@ def test_rrt_connect_initialisation_gives_valid_seeded_plans(shared):
 def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     """After `rrt_fallback` failed outer runs in a row, every later run towards a sampled grasp
     (outer, and refinement afresh) starts from an RRT-Connect path; before, from straight lines."""
-    scene = vgc.load_scene("box_table")
+    scene = vgc.load_scene("box_shelf")
     options = {"max_iterations": 6}  # enough for mu to reach mu_max (three successes) and refinements
-    switched = plan(scene, method="ours", seed=6, options=planner_options(rrt_fallback=1, **options))
+    switched = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=1, **options))
     assert switched.success, switched.message
     assert_valid(switched, shared)
     runs = [r for r in switched.details["iterations"] if r["kind"] != "rejected"]
@@ -378,8 +378,8 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     assert {r["initial"] for r in later if r["kind"] == "outer"} == {"rrt_connect"}
     assert {r["initial"] for r in later if r["kind"] == "refinement"} == {"given", "rrt_connect"}
     # This seed never fails 5 runs in a row: the default leaves it as with no fallback at all.
-    default = plan(scene, method="ours", seed=6, options=planner_options(**options))
-    never = plan(scene, method="ours", seed=6, options=planner_options(rrt_fallback=0, **options))
+    default = plan(scene, method="ours", seed=1, options=planner_options(**options))
+    never = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=0, **options))
     assert np.array_equal(np.asarray(default.trajectory), np.asarray(never.trajectory))
     assert {r["initial"] for r in never.details["iterations"]} <= {"straight", "given"}
 
@@ -489,12 +489,12 @@ def test_a_window_restarted_by_the_fallback_gives_the_serial_answer():
     again from an RRT-Connect path, as it does when the iterations run one after the other."""
     scene = vgc.load_scene("box_shelf")
     options = {"rrt_fallback": 1, "max_iterations": 3}
-    serial = plan(scene, method="ours", seed=15, options=planner_options(**options))
+    serial = plan(scene, method="ours", seed=19, options=planner_options(**options))
     outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
     assert [r["s_thres"] for r in outer[1:]] == [2, 2] and outer[1]["horizon"] == outer[2]["horizon"]
     assert not outer[1]["success"] and outer[1]["initial"] == "straight"
     assert outer[2]["initial"] == "rrt_connect"
-    parallel = plan(scene, method="ours", seed=15, options=planner_options(**options, workers=2))
+    parallel = plan(scene, method="ours", seed=19, options=planner_options(**options, workers=2))
     assert np.array_equal(np.asarray(serial.trajectory), np.asarray(parallel.trajectory))
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
     assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
@@ -657,10 +657,10 @@ def test_a_grasp_whose_every_ik_solution_collides_is_drawn_again_not_optimised()
     # every IK solution: with redraws, each is rejected before optimising; in the paper's loop
     # (one draw per iteration) TrajOpt optimises every grasp it can reach.
     scene = vgc.load_scene("box_shelf")
-    redrawn = plan(scene, method="ours", seed=0).details["iterations"]
+    redrawn = plan(scene, method="ours", seed=1).details["iterations"]
     screened = [r for r in redrawn if r["status"] == "goal_in_collision"]
     assert screened and all(r["kind"] == "rejected" and r["sqp_iterations"] == 0 for r in screened)
-    paper = plan(scene, method="ours", seed=0, options=planner_options(grasp_draws=1)).details["iterations"]
+    paper = plan(scene, method="ours", seed=1, options=planner_options(grasp_draws=1)).details["iterations"]
     assert all(r["status"] != "goal_in_collision" for r in paper)
     assert sum(r["kind"] == "outer" for r in paper) == PlannerOptions().max_iterations
 

@@ -39,7 +39,7 @@ def test_all_motion_bench_maker_problems_load(shared):
         invalid_goals += scene.collision_model.inCollision(goal)
     # The primitives are more conservative than the meshes: some grasp goals touch (see the issue note).
     print(f"goals in collision for the primitive model: {invalid_goals} of {len(tasks)}")
-    assert invalid_goals <= 0.15 * len(tasks)
+    assert invalid_goals <= 0.2 * len(tasks)  # 66 since the boxes enclose every mesh vertex
 
 
 def test_moveit_conventions(shared):

@@ -5,7 +5,7 @@
     <collision name="base_link_cylinder_0">
       <origin xyz="-0.000801 0.000073 0.179477" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <cylinder radius="0.284843" length="0.352514" />
+        <cylinder radius="0.287772" length="0.358371" />
       </geometry>
     </collision>
   </link>
@@ -13,7 +13,7 @@
     <collision name="torso_lift_link_box_0">
       <origin xyz="-0.070956 0.000013 0.314544" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.219485 0.335639 0.567391" />
+        <box size="0.224304 0.340458 0.572210" />
       </geometry>
     </collision>
   </link>
@@ -65,7 +65,7 @@
     <collision name="shoulder_pan_link_box_0">
       <origin xyz="0.062672 -0.011320 0.036181" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.224793 0.121758 0.163806" />
+        <box size="0.229612 0.126577 0.168624" />
       </geometry>
     </collision>
   </link>
@@ -81,7 +81,7 @@
     <collision name="shoulder_lift_link_box_0">
       <origin xyz="0.056075 0.009268 -0.000071" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.227310 0.117842 0.115355" />
+        <box size="0.232129 0.122661 0.120174" />
       </geometry>
     </collision>
   </link>
@@ -97,7 +97,7 @@
     <collision name="upperarm_roll_link_box_0">
       <origin xyz="0.068995 -0.009425 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.229414 0.118258 0.100253" />
+        <box size="0.234233 0.123076 0.105072" />
       </geometry>
     </collision>
   </link>
@@ -113,7 +113,7 @@
     <collision name="elbow_flex_link_box_0">
       <origin xyz="0.057016 0.009114 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.213430 0.118174 0.099216" />
+        <box size="0.218249 0.122993 0.104035" />
       </geometry>
     </collision>
   </link>
@@ -127,15 +127,15 @@
   </joint>
   <link name="forearm_roll_link">
     <collision name="forearm_roll_link_box_0">
-      <origin xyz="0.072232 -0.041111 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
+      <origin xyz="0.030842 -0.017571 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.203875 0.087170 0.099673" />
+        <box size="0.125915 0.139070 0.104492" />
       </geometry>
     </collision>
     <collision name="forearm_roll_link_box_1">
-      <origin xyz="0.024656 0.028324 0.000000" rpy="0.0000000000 -0.0000000000 0.0000000000" />
+      <origin xyz="0.135089 -0.044927 0.000002" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.108724 0.042462 0.099673" />
+        <box size="0.082979 0.084314 0.104061" />
       </geometry>
     </collision>
   </link>
@@ -151,7 +151,7 @@
     <collision name="wrist_flex_link_box_0">
       <origin xyz="0.032140 0.006365 -0.000010" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.164162 0.116635 0.099339" />
+        <box size="0.168981 0.121454 0.104158" />
       </geometry>
     </collision>
   </link>
@@ -167,7 +167,7 @@
     <collision name="wrist_roll_link_box_0">
       <origin xyz="-0.001735 0.000000 0.000495" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.037911 0.098652 0.099617" />
+        <box size="0.042730 0.103471 0.104436" />
       </geometry>
     </collision>
   </link>
@@ -233,7 +233,7 @@
     <collision name="torso_fixed_link_box_0">
       <origin xyz="-0.100176 0.000000 0.212368" rpy="0.0000000000 -0.0000000000 0.0000000000" />
       <geometry>
-        <box size="0.131604 0.306081 0.457256" />
+        <box size="0.136423 0.310900 0.462075" />
       </geometry>
     </collision>
   </link>

@@ -6,7 +6,7 @@ robot: fetch
 group: arm_with_torso
 start: tuck
 target: cylinder_target
-fixed_grasp: {face: round, theta: 0.0, s: 0.0, alpha: 0.0}
+fixed_grasp: {face: round, theta: 0.0, s: -0.01, alpha: 0.0}
 objects:
   - id: table
     type: box

@@ -14,7 +14,7 @@ start:  # gripper at (0.6, -0.25, 0.95), pointing forward
   wrist_flex_joint: -2.0649
   wrist_roll_joint: 1.4417
 target: cylinder_target
-fixed_grasp: {face: round, theta: 0.0, s: 0.0, alpha: 0.0}
+fixed_grasp: {face: round, theta: 0.0, s: -0.01, alpha: 0.0}
 objects:
   - id: table
     type: box
