@@ -430,12 +430,13 @@ class _Query:
         self.runs.append(None)
         return len(self.runs) - 1
 
-    def facing(self, start_group: np.ndarray, grasp: Grasp) -> Grasp:
+    def facing(self, grasp: Grasp) -> Grasp:
         """Of the grasp and its symmetric twin (the pads swapped), the one nearer the gripper's
-        orientation at `start_group`: the wrist then turns least."""
-        start = self.scene.start.copy()
-        start[self.joints] = start_group
-        current = _core.linkPose(self.scene.robot, start, self.link)[:3, :3]
+        orientation at the query's start: the wrist then turns least over the whole motion. Not at a
+        committed end: there the arm is mid-turn, and the twin nearer it is often the costlier one
+        from the start (Box Table, docs/grasps.md), which refinements afresh and later commitments
+        then inherit."""
+        current = _core.linkPose(self.scene.robot, self.scene.start, self.link)[:3, :3]
         twin = grasp.flipped()
         turn = [np.trace(current.T @ g.pose[:3, :3]) for g in (grasp, twin)]
         return grasp if turn[0] >= turn[1] else twin
@@ -560,9 +561,9 @@ def _options_dict(options: PlannerOptions) -> dict:
     return values
 
 
-def _sample(query: _Query, start_group: np.ndarray, rng: np.random.Generator) -> Grasp:
-    """A random grasp, turned to face the gripper at `start_group`."""
-    return query.facing(start_group, query.sampler.sample(rng))
+def _sample(query: _Query, rng: np.random.Generator) -> Grasp:
+    """A random grasp, turned to face the gripper at the query's start."""
+    return query.facing(query.sampler.sample(rng))
 
 
 def _draws(
@@ -586,7 +587,7 @@ def _draws(
     rng = query.iteration_rng(iteration)
     rejected = []
     for draw in range(query.options.grasp_draws):
-        grasp = _sample(query, start_group, rng)
+        grasp = _sample(query, rng)
         redrawable = draw + 1 < query.options.grasp_draws
         rrt_seed = int(rng.integers(2**31)) if rrt else None
         run = _Run(start_group, grasp.pose, None, tolerance, waypoints, rrt_seed, redrawable, polish)
@@ -641,7 +642,7 @@ def _fixed_goal(query: _Query):
             "plan", "target", f"Fixed Goal's hand-chosen grasp is of '{query.scene.target}', not '{query.target}'"
         )
     start = query.scene.start[query.joints]
-    grasp = query.facing(start, query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
+    grasp = query.facing(query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
     if query.recording is not None:
         query.recording.log_grasp(0, grasp)
     seed = int(query.rng.integers(2**31)) if _always_rrt(query) else None
@@ -656,7 +657,7 @@ def _rrt_connect(query: _Query):
     grasp without any is redrawn, up to grasp_draws draws)."""
     scene, model = query.scene, query.scene.collision_model
     for _ in range(query.options.grasp_draws):
-        grasp = _sample(query, scene.start[query.joints], query.rng)
+        grasp = _sample(query, query.rng)
         if query.recording is not None:
             query.recording.log_grasp(0, grasp)
         seed = int(query.rng.integers(2**31))

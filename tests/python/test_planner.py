@@ -151,6 +151,25 @@ def test_rejected_grasps_are_drawn_again(ours, name):
         assert run["status"] not in REJECTED_GRASP or redrawn == options.grasp_draws - 1
 
 
+@pytest.mark.parametrize("name", SCENES)
+def test_every_grasp_is_the_twin_facing_the_start(ours, name):
+    """Of a grasp and its twin (the pads swapped), every run of the query, outer or refinement,
+    before or after a commitment, goes to the one whose orientation is nearer the gripper's at the
+    start: at a committed end the arm is mid-turn, and the twin nearer it there made Box Table's
+    costliest answers."""
+    result = ours[name]
+    scene = result.scene
+    sampler = GraspSampler(scene, scene.target, scene_gripper(scene))
+    start = _core.linkPose(scene.robot, scene.start, scene.robot.linkIndex("gripper_link"))[:3, :3]
+    runs = [r for r in result.details["iterations"] if r["kind"] in ("outer", "refinement")]
+    assert runs
+    for run in runs:
+        parameters = run["grasp"]
+        grasp = sampler.grasp(parameters["face"], parameters["theta"], parameters["s"], parameters.get("alpha", 0.0))
+        chosen, other = (grasp.flipped(), grasp) if parameters["flipped"] else (grasp, grasp.flipped())
+        assert np.trace(start.T @ chosen.pose[:3, :3]) >= np.trace(start.T @ other.pose[:3, :3])
+
+
 def test_one_draw_per_grasp_is_the_papers_loop():
     """With grasp_draws = 1 a rejected grasp uses up its iteration, as in the paper; on Box Table,
     whose target stands behind another box, some do."""
