@@ -23,6 +23,11 @@ the default slack, 1e-3, holds both solvers to that rule (with --pose-slack 0 mo
 successes miss by a few micrometres or microradians; tesseract's end within about 1e-6).
 Problems without a collision-free IK solution are skipped.
 
+A reported success that vgc's dense check rejects is also checked against the reference's own
+collision meshes (vertices) and spheres for obstacle contact (tests/python/reference.py, as
+mesh_audit.py), so that the list of rejections says where vgc's model, which encloses the meshes,
+is the stricter judge. Self-collision is not checked there.
+
 Prints one Markdown table per goal kind (joint goals first); --out writes every run as JSON lines.
 
 tesseract loads the reference Fetch in ../shared/fetch through a resource locator for its package://
@@ -89,6 +94,9 @@ from tesseract_robotics.tesseract_scene_graph import Collision, Joint, JointType
 from vgc import _core
 from vgc.planner import collision_free_ik
 from vgc.solvers import resample
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "python"))
+import reference  # noqa: E402 (the independent reference-mesh check of the tests)
 
 FETCH = Path(__file__).resolve().parents[2] / "shared" / "fetch"
 SCENARIOS = ("table_pick_fetch", "box_fetch")
@@ -331,6 +339,20 @@ def rejection(scene, goal: np.ndarray, trajectory: np.ndarray, pose_slack: float
     return "" if check.valid else check.reason
 
 
+def reference_obstacle_hits(scene, trajectory: np.ndarray) -> list[str]:
+    """Where the reference's collision meshes (vertices) and spheres enter an obstacle along the
+    trajectory (tests/python/reference.py, independent of vgc's model; self-collision not tested)."""
+    group = set(scene.joint_names)
+    fixed = {j.name: float(v) for j, v in zip(scene.robot.joints, scene.start, strict=True) if j.name not in group}
+    result = {
+        "trajectory": trajectory,
+        "joint_names": scene.joint_names,
+        "fixed_joints": fixed,
+        "obstacles": [o.to_dict() for o in scene.objects],
+    }
+    return reference.mesh_penetrations(FETCH, result)
+
+
 def initial_trajectories(scene, goal: np.ndarray, waypoints: int, seed: int, time_limit: float) -> dict:
     """The straight line and the resampled RRT-Connect path (absent when RRT-Connect fails)."""
     joints = list(scene.robot.group(scene.group))
@@ -374,7 +396,9 @@ def print_table(runs: list[dict], scenarios=SCENARIOS) -> None:
         late = [r for r in runs if r["solver"] == solver and r["time_s"] > r["time_limit_s"]]
         print(f"\n{solver}: {len(rejected)} reported successes rejected, {len(late)} calls over the time limit")
         for r in rejected:
-            print(f"- {r['scenario']} {r['index']} from {r['initial']}: {r['rejection']}")
+            hits = r["reference_hits"]
+            reference_check = f"reference meshes: {hits[0]} ({len(hits)} in all)" if hits else "reference meshes clear"
+            print(f"- {r['scenario']} {r['index']} from {r['initial']}: {r['rejection']}; {reference_check}")
 
 
 def print_pose_table(runs: list[dict], unreachable: list[str], slack: float) -> None:
@@ -439,6 +463,8 @@ def main():
                                 "time_limit_s": args.time_limit,
                                 "cost": _core.trajectoryCost(result) if len(result) > 1 else None,
                             }
+                            if reported and why:  # vgc's model rejects it: what the reference meshes say
+                                run["reference_hits"] = reference_obstacle_hits(scene, result)
                             if pose is not None:
                                 run["ik_offset"] = float(np.max(np.abs(end - joint_goal)))
                                 run["pose_slack"] = args.pose_slack
