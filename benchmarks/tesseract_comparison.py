@@ -342,12 +342,10 @@ def rejection(scene, goal: np.ndarray, trajectory: np.ndarray, pose_slack: float
 def reference_obstacle_hits(scene, trajectory: np.ndarray) -> list[str]:
     """Where the reference's collision meshes (vertices) and spheres enter an obstacle along the
     trajectory (tests/python/reference.py, independent of vgc's model; self-collision not tested)."""
-    group = set(scene.joint_names)
-    fixed = {j.name: float(v) for j, v in zip(scene.robot.joints, scene.start, strict=True) if j.name not in group}
     result = {
         "trajectory": trajectory,
         "joint_names": scene.joint_names,
-        "fixed_joints": fixed,
+        "fixed_joints": scene.fixed_joints,
         "obstacles": [o.to_dict() for o in scene.objects],
     }
     return reference.mesh_penetrations(FETCH, result)

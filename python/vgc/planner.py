@@ -5,6 +5,7 @@ Every method is a pure function of (scene, target, options, seed) and returns a 
 record per TrajOpt run. `plan` is the entry point; docs/grasps.md explains the algorithm.
 """
 
+import functools
 import itertools
 import math
 import queue
@@ -430,15 +431,19 @@ class _Query:
         self.runs.append(None)
         return len(self.runs) - 1
 
+    @functools.cached_property
+    def start_orientation(self) -> np.ndarray:
+        """The gripper's orientation (base frame) at the query's start."""
+        return _core.linkPose(self.scene.robot, self.scene.start, self.link)[:3, :3]
+
     def facing(self, grasp: Grasp) -> Grasp:
         """Of the grasp and its symmetric twin (the pads swapped), the one nearer the gripper's
         orientation at the query's start: the wrist then turns least over the whole motion. Not at a
         committed end: there the arm is mid-turn, and the twin nearer it is often the costlier one
         from the start (Box Table, docs/grasps.md), which refinements afresh and later commitments
         then inherit."""
-        current = _core.linkPose(self.scene.robot, self.scene.start, self.link)[:3, :3]
         twin = grasp.flipped()
-        turn = [np.trace(current.T @ g.pose[:3, :3]) for g in (grasp, twin)]
+        turn = [np.trace(self.start_orientation.T @ g.pose[:3, :3]) for g in (grasp, twin)]
         return grasp if turn[0] >= turn[1] else twin
 
     def log(self, iteration: int, kind: str, grasp: Grasp, result, at: int | None = None, **state) -> None:

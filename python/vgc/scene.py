@@ -204,6 +204,12 @@ class Scene:
         return [self.robot.joints[i].name for i in self.robot.group(self.group)]
 
     @property
+    def fixed_joints(self) -> dict[str, float]:
+        """Every joint outside the planning group, by name, at its start value."""
+        group = set(self.robot.group(self.group))
+        return {joint.name: float(self.start[i]) for i, joint in enumerate(self.robot.joints) if i not in group}
+
+    @property
     def collision_model(self) -> _core.CollisionModel:
         """FCL collision queries for this robot among this scene's objects, built again once the
         robot or the list of objects has changed (SceneObjects themselves cannot change)."""

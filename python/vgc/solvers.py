@@ -49,8 +49,6 @@ class PlanResult:
 
     def to_json(self) -> dict:
         scene = self.scene
-        group = set(scene.joint_names)
-        fixed = {j.name: float(v) for j, v in zip(scene.robot.joints, scene.start, strict=True) if j.name not in group}
         return {
             "success": bool(self.success),
             "method": self.method,
@@ -64,7 +62,7 @@ class PlanResult:
             "joint_names": self.joint_names,
             "trajectory": np.asarray(self.trajectory, dtype=float).tolist(),
             "waypoints": int(len(self.trajectory)),
-            "fixed_joints": fixed,
+            "fixed_joints": scene.fixed_joints,
             "obstacles": [o.to_dict() for o in scene.objects],
             **self.details,
         }
