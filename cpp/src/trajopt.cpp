@@ -419,9 +419,9 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   std::optional<Linearisation> at_q;
   auto violationAtQ = [&] { return at_q ? detail::violation(*at_q) : detail::violation(problem, samples, q); };
   for (int round = 0; round <= options.max_refinements && !out_of_budget; ++round) {
-    double previous_worst = INFINITY;
+    double previous_remaining = INFINITY;
     bool only_goal_stuck = false;  // stalled with every collision row within the tolerance
-    bool collision_left = false;   // the penalties left a collision beyond the tolerance at the samples
+    bool collision_left = false;   // the penalties left a collision (beyond the tolerance, or an overlap)
     for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
       for (bool converged = false; !converged;) {
         if (result.iterations >= options.max_iterations || elapsed() >= options.time_limit) {
@@ -458,7 +458,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
               q = qp->solution();
               at_q = std::move(trial);
               trust = std::min(1.5 * trust, options.trust_region * 10.0);
-              converged = options.stop_at_tolerance && std::max(next.collision_max, next.goal_max) <= tolerance;
+              converged = options.stop_at_tolerance && next.feasible(tolerance);
               break;
             }
           }
@@ -473,18 +473,22 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       // Out of budget nothing below can change q: the final measurement covers it.
       if (out_of_budget) break;
       const Violation reached = violationAtQ();
+      collision_left = reached.collision_max > tolerance || reached.overlap_max > 0.0;
+      if (reached.feasible(tolerance)) break;
+      // What keeps q from valid: the worst violation beyond the tolerance, or else an overlap that a
+      // tolerance beyond the pair's clearance admits (at the paper's mu0 = 0.1, Box Shelf's first
+      // outer runs used to stop there, 1-2 cm deep in the shelf, and fail the dense check).
       const double worst = std::max(reached.collision_max, reached.goal_max);
-      collision_left = reached.collision_max > tolerance;
-      if (worst <= tolerance) break;
-      // A penalty increase that cut the worst violation by less than a tenth met an infeasible
-      // stationary point: larger penalties rarely leave it (replayed runs of the paper's scenes took
-      // 0-9% less time, with no success lost; one straight-line cage problem of the solver benchmark
-      // is lost). A round of denser samples, where the dense check asks for one, may still leave it.
-      if (worst > 0.9 * previous_worst) {
-        only_goal_stuck = reached.collision_max <= tolerance;
+      const double remaining = worst > tolerance ? worst : reached.overlap_max;
+      // A penalty increase that cut it by less than a tenth met an infeasible stationary point:
+      // larger penalties rarely leave it (replayed runs of the paper's scenes took 0-9% less time,
+      // with no success lost; one straight-line cage problem of the solver benchmark is lost). A
+      // round of denser samples, where the dense check asks for one, may still leave it.
+      if (remaining > 0.9 * previous_remaining) {
+        only_goal_stuck = !collision_left;
         break;
       }
-      previous_worst = worst;
+      previous_remaining = remaining;
       penalty *= options.penalty_growth;
       trust = std::max(trust, 0.1 * options.trust_region);
     }

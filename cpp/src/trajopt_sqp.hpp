@@ -118,6 +118,7 @@ struct GoalRows {
 struct CollisionRow {
   Sample sample;
   double value = 0.0;        // required clearance minus signed distance at the linearisation point
+  double overlap = 0.0;      // how deep the pair overlaps there (m), 0 where it is apart
   Eigen::VectorXd gradient;  // d signed distance / d group joints
 };
 
@@ -162,18 +163,26 @@ inline Linearisation linearise(const Problem& p, const std::vector<Sample>& samp
   Linearisation result;
   for (const auto& sample : samples) {
     for (const auto& entry : p.model.signedDistances(p.configuration(q, sample), p.cutoff(), true)) {
-      result.collisions.push_back(
-          {sample, p.requiredClearance(entry) - entry.distance, p.groupGradient(entry.gradient)});
+      result.collisions.push_back({sample, p.requiredClearance(entry) - entry.distance, std::max(0.0, -entry.distance),
+                                   p.groupGradient(entry.gradient)});
     }
   }
   result.goal = goalRows(p, q, true);
   return result;
 }
 
-/// How far a trajectory is from feasible: sums (for the merit) and maxima (for the tolerance).
+/// How far a trajectory is from feasible: sums (for the merit) and maxima (for the tolerance), and
+/// the deepest overlap of a pair, which the dense check rejects whatever the tolerance.
 struct Violation {
   double collision_sum = 0.0, collision_max = 0.0;
   double goal_sum = 0.0, goal_max = 0.0;
+  double overlap_max = 0.0;
+
+  /// Within the tolerance at the samples, and no pair overlapping there: a tolerance beyond a
+  /// pair's clearance would otherwise accept a trajectory through an obstacle.
+  bool feasible(double tolerance) const {
+    return collision_max <= tolerance && goal_max <= tolerance && overlap_max <= 0.0;
+  }
 };
 
 inline void addGoalExcess(const GoalRows& goal, Violation& v) {
@@ -184,16 +193,17 @@ inline void addGoalExcess(const GoalRows& goal, Violation& v) {
   }
 }
 
-inline void addShortfall(double shortfall, Violation& v) {
+inline void addShortfall(double shortfall, double overlap, Violation& v) {
   v.collision_sum += shortfall;
   v.collision_max = std::max(v.collision_max, shortfall);
+  v.overlap_max = std::max(v.overlap_max, overlap);
 }
 
 inline Violation violation(const Problem& p, const std::vector<Sample>& samples, const Eigen::MatrixXd& q) {
   Violation v;
   for (const auto& sample : samples) {
     for (const auto& entry : p.model.signedDistances(p.configuration(q, sample), p.cutoff(), false)) {
-      addShortfall(std::max(0.0, p.requiredClearance(entry) - entry.distance), v);
+      addShortfall(std::max(0.0, p.requiredClearance(entry) - entry.distance), std::max(0.0, -entry.distance), v);
     }
   }
   addGoalExcess(goalRows(p, q, false), v);
@@ -203,7 +213,7 @@ inline Violation violation(const Problem& p, const std::vector<Sample>& samples,
 /// The same violation, read off a linearisation at q: its rows are the same pairs and values.
 inline Violation violation(const Linearisation& linearisation) {
   Violation v;
-  for (const auto& row : linearisation.collisions) addShortfall(std::max(0.0, row.value), v);
+  for (const auto& row : linearisation.collisions) addShortfall(std::max(0.0, row.value), row.overlap, v);
   addGoalExcess(linearisation.goal, v);
   return v;
 }

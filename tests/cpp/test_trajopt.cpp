@@ -260,6 +260,27 @@ TEST(TrajOpt, APenaltyThatLeavesACollisionEndsTheCallUnlessDenserSamplesAreAsked
   EXPECT_EQ(without.status, "violation_above_tolerance");
 }
 
+TEST(TrajOpt, AToleranceBeyondTheClearanceStillKeepsTheTrajectoryOutOfObstacles) {
+  // A wall across the straight line, and costly steps: the first penalty leaves the ball a few
+  // centimetres into the wall, within a tolerance of 0.1 m. The SQP must not stop there, where the
+  // dense check fails whatever the tolerance, but raise the penalty until the wall is left.
+  auto robot = test::planarSlider();
+  WorldObject wall{"wall", Shape::box(0.4, 0.3, 1.0), Eigen::Isometry3d::Identity()};
+  wall.pose.translation().y() = 0.05 - 0.5 * 0.3;  // its edge 5 cm above the line
+  const CollisionModel model(robot, {wall});
+  TrajOptOptions options;
+  options.weights.velocity = options.weights.acceleration = options.weights.jerk = 1000.0;
+  options.max_refinements = 0;  // denser samples would add rows, and so penalty, of their own
+  Eigen::VectorXd start(2), goal(2);
+  start << -1.0, 0.0;
+  goal << 1.0, 0.0;
+  const TrajOptResult result =
+      solveTrajOpt(model, {0, 1}, start, TrajOptGoal::jointGoal(goal), Eigen::MatrixXd(), 0.1, 15, options);
+  ASSERT_TRUE(result.success) << result.status << ": " << result.message;
+  Eigen::MatrixXd full = result.trajectory;
+  for (int k = 0; k < full.rows(); ++k) EXPECT_GT(model.minimumDistance(full.row(k).transpose(), 1.0), 0.0) << k;
+}
+
 TEST(TrajOpt, ACallTheTimeLimitEndsSaysSo) {
   // Through a wall with no time to optimise: the call fails as timed out, and the dense check of a
   // trajectory that already violates the constraints is not run.

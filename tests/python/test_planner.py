@@ -388,7 +388,7 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     (outer, and refinement afresh) starts from an RRT-Connect path; before, from straight lines."""
     scene = vgc.load_scene("box_shelf")
     options = {"max_iterations": 6}  # enough for mu to reach mu_max (three successes) and refinements
-    switched = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=1, **options))
+    switched = plan(scene, method="ours", seed=3, options=planner_options(rrt_fallback=1, **options))
     assert switched.success, switched.message
     assert_valid(switched, shared)
     runs = [r for r in switched.details["iterations"] if r["kind"] != "rejected"]
@@ -397,8 +397,8 @@ def test_failed_straight_lines_in_a_row_switch_ours_to_rrt_connect(shared):
     assert {r["initial"] for r in later if r["kind"] == "outer"} == {"rrt_connect"}
     assert {r["initial"] for r in later if r["kind"] == "refinement"} == {"given", "rrt_connect"}
     # This seed never fails 5 runs in a row: the default leaves it as with no fallback at all.
-    default = plan(scene, method="ours", seed=1, options=planner_options(**options))
-    never = plan(scene, method="ours", seed=1, options=planner_options(rrt_fallback=0, **options))
+    default = plan(scene, method="ours", seed=3, options=planner_options(**options))
+    never = plan(scene, method="ours", seed=3, options=planner_options(rrt_fallback=0, **options))
     assert np.array_equal(np.asarray(default.trajectory), np.asarray(never.trajectory))
     assert {r["initial"] for r in never.details["iterations"]} <= {"straight", "given"}
 
@@ -508,12 +508,12 @@ def test_a_window_restarted_by_the_fallback_gives_the_serial_answer():
     again from an RRT-Connect path, as it does when the iterations run one after the other."""
     scene = vgc.load_scene("box_shelf")
     options = {"rrt_fallback": 1, "max_iterations": 3}
-    serial = plan(scene, method="ours", seed=19, options=planner_options(**options))
+    serial = plan(scene, method="ours", seed=52, options=planner_options(**options))
     outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
     assert [r["s_thres"] for r in outer[1:]] == [2, 2] and outer[1]["horizon"] == outer[2]["horizon"]
     assert not outer[1]["success"] and outer[1]["initial"] == "straight"
     assert outer[2]["initial"] == "rrt_connect"
-    parallel = plan(scene, method="ours", seed=19, options=planner_options(**options, workers=2))
+    parallel = plan(scene, method="ours", seed=52, options=planner_options(**options, workers=2))
     assert np.array_equal(np.asarray(serial.trajectory), np.asarray(parallel.trajectory))
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
     assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
