@@ -476,8 +476,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
       collision_left = reached.collision_max > tolerance || reached.overlap_max > 0.0;
       if (reached.feasible(tolerance)) break;
       // What keeps q from valid: the worst violation beyond the tolerance, or else an overlap that a
-      // tolerance beyond the pair's clearance admits (at the paper's mu0 = 0.1, Box Shelf's first
-      // outer runs used to stop there, 1-2 cm deep in the shelf, and fail the dense check).
+      // tolerance beyond the pair's clearance admits (at the paper's mu0 = 0.1 a Box Shelf run would
+      // stop 1-2 cm inside the shelf, and fail the dense check).
       const double worst = std::max(reached.collision_max, reached.goal_max);
       const double remaining = worst > tolerance ? worst : reached.overlap_max;
       // A penalty increase that cut it by less than a tenth met an infeasible stationary point:
