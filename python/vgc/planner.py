@@ -60,6 +60,7 @@ class PlannerOptions:
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
     refine_both: int = 4  # Ours: after this many grasps refined both ways, only the way with the cheapest candidate.
+    afresh_cheapest: int = 3  # Ours, once refined afresh only: only grasps whose outer run is among this many cheapest.
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
     refine_loose: bool = True  # Ours: with no candidate after MaxIters, refine the successes found at mu > mu_max.
     stop_final_runs_early: bool = True  # Ours: once nothing more can be committed, outer runs stop within mu_max.
@@ -90,6 +91,7 @@ class PlannerOptions:
             "initialisation": options.initialisation in INITIALISATIONS,
             "rrt_fallback": 0 <= options.rrt_fallback <= 10**6,
             "refine_both": 1 <= options.refine_both <= 10**6,
+            "afresh_cheapest": 0 <= options.afresh_cheapest <= 10**6,
         }
         for name, ok in checks.items():
             if not ok:
@@ -740,6 +742,7 @@ def _ours(query: _Query):
     pending, refinements = [], []
     loose = []  # successes at mu > mu_max, with the committed waypoints and the state they had
     ways = None  # the refinement ways of later grasps, once decided (_refinement_ways)
+    outer_costs = []  # of the outer runs that succeeded at mu_max, in order (_ways)
     iteration = 0
     while iteration < options.max_iterations and query.remaining() > 0:
         at_mu_max = mu <= options.mu_max * (1 + 1e-9)
@@ -769,7 +772,8 @@ def _ours(query: _Query):
                 pending.append(entry)
                 if at_mu_max:  # nothing later depends on a refinement but the final choice
                     ways = ways or _refinement_ways(query, refinements)
-                    refinements += _refine(query, [entry], committed, rrt, state, ways or BOTH_WAYS)
+                    outer_costs.append(result.cost)
+                    refinements += _refine(query, [entry], committed, rrt, state, _ways(ways, outer_costs, options))
                 else:
                     loose.append((entry, committed, state))
             # Straight lines that keep failing meet obstacles they cannot leave (a cage, a deep box):
@@ -867,6 +871,19 @@ def _refinement_ways(query: _Query, refinements: list) -> tuple | None:
     if not cheapest or len(set(cheapest.values())) < len(cheapest):
         return None
     return (min(cheapest, key=cheapest.get),)
+
+
+def _ways(ways: tuple | None, outer_costs: list, options: PlannerOptions) -> tuple:
+    """The ways to refine the latest success at mu_max (the last of `outer_costs`): both until the
+    ways are decided, then the decided one. Once that is afresh alone, none unless the success's
+    outer run is among the `afresh_cheapest` cheapest so far (0: every one): its cost ranks the
+    refinement's own (docs/grasps.md), and a refinement afresh is the planner's longest run."""
+    if ways is None:
+        return BOTH_WAYS
+    cheaper = sum(cost < outer_costs[-1] for cost in outer_costs)
+    if ways == (AFRESH,) and 0 < options.afresh_cheapest <= cheaper:
+        return ()
+    return ways
 
 
 def _candidates(query: _Query, refinements: list) -> list:

@@ -601,6 +601,33 @@ def test_refinements_go_on_the_way_that_gave_the_cheapest_candidate():
     assert raced.cost >= both.cost - 1e-12
 
 
+def test_once_refined_afresh_alone_only_grasps_with_the_cheapest_outer_runs_are_refined():
+    """Box Shelf, seed 1, decides to refine afresh alone. From then on, a success at mu_max is
+    refined only if its outer run's cost is among the `afresh_cheapest` cheapest of the successes at
+    mu_max so far; with 0, every one is."""
+    scene = vgc.load_scene("box_shelf")
+    unrefined = {}
+    for cheapest in (0, 1, 3):
+        result = plan(scene, method="ours", seed=1, options=planner_options(afresh_cheapest=cheapest))
+        assert result.success, result.message
+        runs = result.details["iterations"]
+        ways = {}
+        for r in runs:
+            if r["kind"] == "refinement":
+                ways.setdefault(r["iteration"], set()).add(r["initial"])
+        decided = max(k for k, w in ways.items() if len(w) == 2)  # the last grasp refined both ways
+        assert all(w == {"straight"} for k, w in ways.items() if k > decided)
+        at_mu_max = [r for r in runs if r["kind"] == "outer" and r["success"] and r["mu"] <= 1.0001e-3]
+        unrefined[cheapest] = 0
+        for position, r in enumerate(at_mu_max):
+            if r["iteration"] <= decided:
+                continue
+            cheaper = sum(other["cost"] < r["cost"] for other in at_mu_max[:position])
+            assert (r["iteration"] in ways) == (cheapest == 0 or cheaper < cheapest), (cheapest, r["iteration"])
+            unrefined[cheapest] += r["iteration"] not in ways
+    assert unrefined[0] == 0 and unrefined[1] > unrefined[3] > 0
+
+
 @pytest.mark.parametrize("batch", [1, 2])
 def test_worker_threads_give_the_serial_answer(batch):
     # Each iteration draws from its own generator, a window's results are processed in order, and
