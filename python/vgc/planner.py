@@ -60,7 +60,7 @@ class PlannerOptions:
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
     refine_both: int = 4  # Ours: after this many grasps refined both ways, only the way with the cheapest candidate.
-    afresh_cheapest: int = 3  # Ours, once refined afresh only: only grasps whose outer run is among this many cheapest.
+    afresh_cheapest: int = 3  # Ours, refining afresh alone: only outer runs among this many cheapest (0: all).
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
     refine_loose: bool = True  # Ours: with no candidate after MaxIters, refine the successes found at mu > mu_max.
     stop_final_runs_early: bool = True  # Ours: once nothing more can be committed, outer runs stop within mu_max.
