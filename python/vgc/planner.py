@@ -880,9 +880,9 @@ def _ways(ways: tuple | None, outer_costs: list, options: PlannerOptions) -> tup
     refinement's own (docs/grasps.md), and a refinement afresh is the planner's longest run."""
     if ways is None:
         return BOTH_WAYS
-    cheaper = sum(cost < outer_costs[-1] for cost in outer_costs)
-    if ways == (AFRESH,) and 0 < options.afresh_cheapest <= cheaper:
-        return ()
+    if ways == (AFRESH,) and options.afresh_cheapest > 0:
+        cheaper = sum(cost < outer_costs[-1] for cost in outer_costs)
+        return ways if cheaper < options.afresh_cheapest else ()
     return ways
 
 

@@ -277,8 +277,9 @@ TEST(TrajOpt, AToleranceBeyondTheClearanceStillKeepsTheTrajectoryOutOfObstacles)
   const TrajOptResult result =
       solveTrajOpt(model, {0, 1}, start, TrajOptGoal::jointGoal(goal), Eigen::MatrixXd(), 0.1, 15, options);
   ASSERT_TRUE(result.success) << result.status << ": " << result.message;
-  Eigen::MatrixXd full = result.trajectory;
-  for (int k = 0; k < full.rows(); ++k) EXPECT_GT(model.minimumDistance(full.row(k).transpose(), 1.0), 0.0) << k;
+  for (int k = 0; k < result.trajectory.rows(); ++k) {
+    EXPECT_GT(model.minimumDistance(result.trajectory.row(k).transpose(), 1.0), 0.0) << k;
+  }
 }
 
 TEST(TrajOpt, ACallTheTimeLimitEndsSaysSo) {

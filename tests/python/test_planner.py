@@ -617,7 +617,8 @@ def test_once_refined_afresh_alone_only_grasps_with_the_cheapest_outer_runs_are_
                 ways.setdefault(r["iteration"], set()).add(r["initial"])
         decided = max(k for k, w in ways.items() if len(w) == 2)  # the last grasp refined both ways
         assert all(w == {"straight"} for k, w in ways.items() if k > decided)
-        at_mu_max = [r for r in runs if r["kind"] == "outer" and r["success"] and r["mu"] <= 1.0001e-3]
+        mu_max = result.details["options"]["mu_max"]
+        at_mu_max = [r for r in runs if r["kind"] == "outer" and r["success"] and r["mu"] <= mu_max * (1 + 1e-9)]
         unrefined[cheapest] = 0
         for position, r in enumerate(at_mu_max):
             if r["iteration"] <= decided:
