@@ -143,6 +143,14 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     bounds.setHigh(j, upper);
   }
   space->setBounds(bounds);
+  // Each extension of the trees goes one range at a time, with no time check between steps: a range
+  // far below the motion-check step would take millions of steps per extension.
+  const double check_step = options.resolution * space->getMaximumExtent();
+  if (options.range > 0.0 && options.range < check_step) {
+    throw InvalidInput("RrtConnectOptions", "range",
+                       "must be 0 (the default) or at least the motion-check step (resolution x the space's extent, " +
+                           numberText(check_step) + "), got " + numberText(options.range));
+  }
   auto samples = std::make_shared<std::int64_t>(0);
   space->setStateSamplerAllocator(
       [seed, samples](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed, samples); });

@@ -284,7 +284,10 @@ def _run_on_dask(pending: list[Trial], scheduler, keep) -> None:
         from dask.distributed import Client, as_completed
     except ImportError:
         raise invalid("bench", "executor", "Dask is not installed: pip install 'vgc[dask]'") from None
-    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    except (ValueError, OSError) as error:  # a malformed address, or no scheduler there
+        raise invalid("bench", "scheduler", f"cannot connect to {scheduler!r}: {error}") from None
     try:
         futures = client.map(run_trial, pending, pure=False)
         for future in as_completed(futures):

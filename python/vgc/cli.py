@@ -10,9 +10,10 @@ from pathlib import Path
 
 import yaml
 
+from ._fields import brief
 from .errors import VgcError, invalid
 from .planner import METHODS, PlannerOptions, plan, planner_options_from
-from .scene_io import YamlLoader, builtin_scene_names, load_request, load_scene
+from .scene_io import builtin_scene_names, load_request, load_scene, parse_yaml
 from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
 
 
@@ -182,10 +183,12 @@ def _option_values(pairs: list[str], command: str) -> dict:
         if name in values:
             raise invalid(command, f"option {name}", "given twice")
         try:
-            values[name] = yaml.load(text, Loader=YamlLoader)
+            values[name] = parse_yaml(text)
         except yaml.YAMLError as error:
             problem = getattr(error, "problem", None) or "not a YAML value"
-            raise invalid(command, f"option {name}", f"unreadable value '{text}': {problem}") from None
+            raise invalid(command, f"option {name}", f"unreadable value {brief(text)}: {problem}") from None
+        except RecursionError as error:
+            raise invalid(command, f"option {name}", f"unreadable value: {error}") from None
     return values
 
 

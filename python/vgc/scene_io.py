@@ -79,6 +79,25 @@ for _yaml_class in (YamlLoader, YamlDumper):
     )
 
 
+# Deeper than any scene or request (MoveIt's nest 7 levels): libyaml's composer recurses on the C
+# stack, where 30,000 levels of `{a: {a: ...}}` (60 kB) crash the process instead of raising.
+MAX_YAML_DEPTH = 100
+
+
+def parse_yaml(text: str) -> object:
+    """YAML text read with YamlLoader, once its events (libyaml's parser keeps no C recursion)
+    show it nested at most MAX_YAML_DEPTH deep; deeper raises RecursionError."""
+    depth = 0
+    for event in yaml.parse(text, Loader=YamlLoader):
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                raise RecursionError(f"nested more than {MAX_YAML_DEPTH} levels deep")
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+    return yaml.load(text, Loader=YamlLoader)
+
+
 def read_yaml(path) -> object:
     path = Path(path)
     if path.is_dir():
@@ -86,7 +105,7 @@ def read_yaml(path) -> object:
     if not path.is_file():
         raise invalid(path, "file", "no such file")
     try:
-        return yaml.load(path.read_text(), Loader=YamlLoader)
+        return parse_yaml(path.read_text())
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "yaml"
@@ -94,7 +113,7 @@ def read_yaml(path) -> object:
     except UnicodeDecodeError:
         raise invalid(path, "file", "not a text file") from None
     except RecursionError:
-        raise invalid(path, "yaml", "nested too deeply") from None
+        raise invalid(path, "yaml", f"nested more than {MAX_YAML_DEPTH} levels deep") from None
     except ValueError as error:  # an integer beyond Python's limit on digits
         raise invalid(path, "yaml", str(error)) from None
     except OSError as error:
@@ -137,6 +156,61 @@ def apply_request(scene: Scene, request: PlanRequest) -> Scene:
 
 CONSTRAINT_KINDS = ("joint_constraints", "position_constraints", "orientation_constraints", "visibility_constraints")
 
+# The fields of the ROS messages vgc reads (moveit_msgs, sensor_msgs, shape_msgs; ROS 1 and 2). Any
+# other key is a misspelling whose value would be dropped unseen: `collision_object:` for
+# `collision_objects:` would plan as if the scene were empty.
+PLANNING_SCENE_KEYS = (
+    "name",
+    "robot_state",
+    "robot_model_name",
+    "fixed_frame_transforms",
+    "allowed_collision_matrix",
+    "link_padding",
+    "link_scale",
+    "object_colors",
+    "world",
+    "is_diff",
+)
+WORLD_KEYS = ("collision_objects", "octomap")
+COLLISION_OBJECT_KEYS = (
+    "header",
+    "pose",
+    "id",
+    "type",
+    "primitives",
+    "primitive_poses",
+    "meshes",
+    "mesh_poses",
+    "planes",
+    "plane_poses",
+    "subframe_names",
+    "subframe_poses",
+    "operation",
+)
+PRIMITIVE_KEYS = ("type", "dimensions", "polygon")
+ROBOT_STATE_KEYS = ("joint_state", "multi_dof_joint_state", "attached_collision_objects", "is_diff")
+JOINT_STATE_KEYS = ("header", "name", "position", "velocity", "effort")
+REQUEST_KEYS = (
+    "workspace_parameters",
+    "start_state",
+    "goal_constraints",
+    "path_constraints",
+    "trajectory_constraints",
+    "reference_trajectories",
+    "pipeline_id",
+    "planner_id",
+    "group_name",
+    "num_planning_attempts",
+    "allowed_planning_time",
+    "max_velocity_scaling_factor",
+    "max_acceleration_scaling_factor",
+    "max_cartesian_speed",
+    "cartesian_speed_limited_link",
+    "cartesian_speed_end_effector_link",
+)
+CONSTRAINTS_KEYS = ("name", *CONSTRAINT_KINDS)
+JOINT_CONSTRAINT_KEYS = ("joint_name", "position", "tolerance_above", "tolerance_below", "weight")
+
 
 def load_request(path, robot: RobotModel) -> PlanRequest:
     """A MoveIt MotionPlanRequest YAML: start_state.joint_state, goal_constraints[0].joint_constraints, group_name."""
@@ -149,8 +223,10 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
     if scene_keys or not {"start_state", "goal_constraints", "group_name"} & set(data):
         found = f"has the scene key '{scene_keys[0]}'" if scene_keys else "has none of its keys"
         raise fields.error("document", f"not a MotionPlanRequest (start_state, goal_constraints, group_name): {found}")
+    _known_keys(data, REQUEST_KEYS, fields, "")
     start: dict[str, float] = {}
     start_state = fields.get(data, "start_state", "", default={}, kind=dict)
+    _known_keys(start_state, ROBOT_STATE_KEYS, fields, "start_state")
     _refuse_attached(start_state, fields, "start_state")
     path_constraints = fields.get(data, "path_constraints", "", default={}, kind=dict)
     for kind in CONSTRAINT_KINDS:
@@ -168,6 +244,7 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
         raise fields.error("goal_constraints", f"{len(constraints)} goal constraint sets; vgc plans to exactly one")
     if constraints:
         first = fields.mapping(constraints[0], "goal_constraints[0]")
+        _known_keys(first, CONSTRAINTS_KEYS, fields, "goal_constraints[0]")
         for kind in CONSTRAINT_KINDS[1:]:
             if first.get(kind):
                 raise fields.error(f"goal_constraints[0].{kind}", "not supported: a goal is joint constraints")
@@ -176,6 +253,7 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
         for i, constraint in enumerate(joints):
             field = f"goal_constraints[0].joint_constraints[{i}]"
             constraint = fields.mapping(constraint, field)
+            _known_keys(constraint, JOINT_CONSTRAINT_KEYS, fields, field)
             name = fields.get(constraint, "joint_name", field, kind=str)
             if name in goal:
                 raise invalid(path, f"{field}.joint_name", f"duplicate joint '{name}'")
@@ -201,6 +279,7 @@ def _check_group(robot: RobotModel, group: str, fields: Fields, field: str) -> N
 
 
 def _joint_state(joint_state: dict, fields: Fields, field: str) -> dict[str, float]:
+    _known_keys(joint_state, JOINT_STATE_KEYS, fields, field)
     names = fields.get(joint_state, "name", field, default=[], kind=list)
     positions = fields.get(joint_state, "position", field, default=[], kind=list)
     if len(names) != len(positions):
@@ -241,6 +320,7 @@ def _read_pose(data: dict, fields: Fields, field: str, orientation_key: str) -> 
     """A pose's position and orientation, each a list or (as ROS messages are written) a mapping
     of x, y, z (and w)."""
     pose = fields.mapping(data, field)
+    _known_keys(pose, ("position", orientation_key), fields, field)
     position = fields.get(pose, "position", field)
     orientation = fields.get(pose, orientation_key, field)
     position = fields.position(_components(position, "xyz", fields, f"{field}.position"), f"{field}.position")
@@ -268,7 +348,6 @@ def _make_object(object_id, kind, dimensions, position, quaternion, base_from_fr
 
 VGC_SCENE_KEYS = ("vgc_scene", "name", "robot", "group", "base_pose", "start", "target", "fixed_grasp", "objects")
 VGC_OBJECT_KEYS = ("id", "type", "dimensions", "pose")
-VGC_POSE_KEYS = ("position", "quaternion_xyzw")
 
 
 def _known_keys(entry: dict, known: tuple[str, ...], fields: Fields, field: str) -> None:
@@ -297,7 +376,6 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         robot_name, robot = urdf.stem, load_robot(urdf, None if srdf is None else path.parent / srdf)
     world_from_base = np.eye(4)
     if "base_pose" in data:
-        _known_keys(fields.mapping(data["base_pose"], "base_pose"), VGC_POSE_KEYS, fields, "base_pose")
         position, quaternion = _read_pose(data["base_pose"], fields, "base_pose", "quaternion_xyzw")
         world_from_base = pose_matrix(position, quaternion)
     base_from_world = np.linalg.inv(world_from_base)
@@ -308,7 +386,6 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         _known_keys(entry, VGC_OBJECT_KEYS, fields, field)
         object_id = str(fields.get(entry, "id", field, kind=str))
         pose = fields.get(entry, "pose", field, kind=dict)
-        _known_keys(pose, VGC_POSE_KEYS, fields, f"{field}.pose")
         position, quaternion = _read_pose(pose, fields, f"{field}.pose", "quaternion_xyzw")
         kind = fields.get(entry, "type", field, kind=str)
         dimensions = fields.get(entry, "dimensions", field)
@@ -382,25 +459,43 @@ def _refuse_attached(robot_state: dict, fields: Fields, field: str) -> None:
         raise fields.error(f"{field}.attached_collision_objects", "attached objects are not supported")
 
 
+def _refuse_resized_links(data: dict, fields: Fields) -> None:
+    """MoveIt's link padding and scaling grow the robot's collision shapes: vgc plans with its model's
+    own, so it refuses any padding but 0 and any scale but 1."""
+    for key, field_name, unchanged in (("link_padding", "padding", 0.0), ("link_scale", "scale", 1.0)):
+        for i, entry in enumerate(fields.get(data, key, "", default=[], kind=list)):
+            entry = fields.mapping(entry, f"{key}[{i}]")
+            _known_keys(entry, ("link_name", field_name), fields, f"{key}[{i}]")
+            value = fields.number(fields.get(entry, field_name, f"{key}[{i}]"), f"{key}[{i}].{field_name}")
+            if value != unchanged:
+                problem = f"not supported: vgc plans with its model's own link shapes ({field_name} {unchanged:g})"
+                raise fields.error(f"{key}[{i}].{field_name}", problem)
+
+
 def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
+    _known_keys(data, PLANNING_SCENE_KEYS, fields, "")
+    _refuse_resized_links(data, fields)
     robot_name = fields.get(data, "robot_model_name", "", default="fetch", kind=str)
     robot = robot_by_name(robot_name, str(path))
     root = robot.links[0].name
     if data.get("is_diff"):
         raise fields.error("is_diff", "a scene diff is not supported: give the whole PlanningScene")
     world = fields.get(data, "world", "", default={}, kind=dict)
+    _known_keys(world, WORLD_KEYS, fields, "world")
     octomap = fields.get(world, "octomap", "world", default={}, kind=dict)
     octree = fields.get(octomap, "octomap", "world.octomap", {})
     # Its data one level up too (octomap_msgs/Octomap written without the OctomapWithPose around it).
     if any(isinstance(level, dict) and level.get("data") for level in (octree, octomap)):
         raise fields.error("world.octomap", "an octomap is not supported: give the obstacles as primitives")
     robot_state = fields.get(data, "robot_state", "", default={}, kind=dict)
+    _known_keys(robot_state, ROBOT_STATE_KEYS, fields, "robot_state")
     _refuse_attached(robot_state, fields, "robot_state")
     objects = []
     entries: dict[str, str] = {}  # loaded object id -> the entry's field
     for i, entry in enumerate(fields.get(world, "collision_objects", "world", default=[], kind=list)):
         field = f"world.collision_objects[{i}]"
         entry = fields.mapping(entry, field)
+        _known_keys(entry, COLLISION_OBJECT_KEYS, fields, field)
         object_id = str(fields.get(entry, "id", field, kind=str))
         header = fields.get(entry, "header", field, default={}, kind=dict)
         frame = fields.text(header.get("frame_id"), f"{field}.header.frame_id") or root
@@ -424,6 +519,7 @@ def _read_planning_scene(data: dict, fields: Fields, path: Path) -> Scene:
         for j, (primitive, pose) in enumerate(zip(primitives, poses, strict=True)):
             pfield = f"{field}.primitives[{j}]"
             primitive = fields.mapping(primitive, pfield)
+            _known_keys(primitive, PRIMITIVE_KEYS, fields, pfield)
             kind = _primitive_type(fields.get(primitive, "type", pfield), fields, f"{pfield}.type")
             position, quaternion = _read_pose(pose, fields, f"{field}.primitive_poses[{j}]", "orientation")
             name = object_id if len(primitives) == 1 else f"{object_id}/{j}"

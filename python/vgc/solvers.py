@@ -72,6 +72,10 @@ def joint_goal(scene: Scene, goal: dict[str, float], source: str = "goal") -> np
     """A goal given as {joint: value}, in the scene's group order; every group joint is required,
     within its limits. A joint outside the group stays as it starts, so a goal may name one only
     at its start value."""
+    if not isinstance(scene, Scene):
+        raise invalid(source, "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
+    if not isinstance(goal, dict):
+        raise invalid(source, "goal", f"expected a mapping of joint names to values, got {type(goal).__name__}")
     missing = [name for name in scene.joint_names if name not in goal]
     if missing:
         raise invalid(source, "goal", f"no value for group joint(s) {', '.join(missing)}")
@@ -132,6 +136,9 @@ def solve(
     waypoints, seed, rrt_searches = int(waypoints), int(seed), int(rrt_searches)
     goal = real_vector(goal, len(scene.joint_names), "solve", "goal")  # one per group joint
     joints = list(scene.robot.group(scene.group))
+    # Beyond a limit, a goal is bad input for every solver (RRT-Connect alone would drop it and fail).
+    named = dict(zip(scene.joint_names, goal, strict=True))
+    goal = joint_values(scene.robot, named, scene.start, Fields("solve"), "goal")[joints]
     model = scene.collision_model
     started = time.perf_counter()
     if rrt_solver is not None:

@@ -226,6 +226,10 @@ TEST(RrtConnect, OutOfRangeOptionsNameTheField) {
   EXPECT_EQ(rejected([](auto& o) { o.waypoints = 1 << 30; }), "waypoints");
   EXPECT_EQ(rejected([](auto& o) { o.resolution = 1e-12; }), "resolution");  // 1e12 checks per motion
   EXPECT_EQ(rejected([](auto& o) { o.range = NAN; }), "range");
+  // Far below the motion-check step (0.005 of the space's extent, about 0.07 here), an extension
+  // would take millions of steps without a look at the clock.
+  EXPECT_EQ(rejected([](auto& o) { o.range = 1e-7; }), "range");
+  EXPECT_EQ(rejected([](auto& o) { o.range = 0.5; }), "accepted");
   EXPECT_EQ(rejected([](auto& o) { o.max_samples = -1; }), "max_samples");
   EXPECT_EQ(rejected([](auto& o) { o.searches = 0; }), "searches");
   EXPECT_EQ(rejected([](auto& o) { o.searches = kMaxRrtSearches + 1; }), "searches");

@@ -47,6 +47,13 @@ def test_local_and_dask_sweeps_give_identical_trials(tmp_path):
     assert {r["seed"] for r in local} == {0, 1}
 
 
+def test_a_scheduler_that_cannot_be_reached_is_named(tmp_path):
+    pytest.importorskip("dask.distributed")
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        run_sweep(tiny_sweep(), tmp_path / "dask", scheduler="no-port-here", progress=False)
+    assert caught.value.field == "scheduler"
+
+
 def test_an_interrupted_sweep_resumes_without_losing_or_repeating_a_trial(tmp_path):
     out = tmp_path / "sweep"
     # Our method takes about a second per trial here, far longer than one poll: the kill always

@@ -74,6 +74,7 @@ def test_plan_takes_planner_options_and_no_abbreviations(tmp_path, capsys):
     for options, problem in (
         (["max_iterations=2", "max_iterations=3"], "max_iterations: given twice"),
         (["mu_max=[1"], "mu_max: unreadable value '[1'"),
+        ([f"mu_max={'[' * 30000}{']' * 30000}"], "mu_max: unreadable value: nested more than 100 levels deep"),
     ):
         assert main(["plan", "--scene", "cylinder_2", *(f"--option={o}" for o in options)]) == 2
         err = capsys.readouterr().err.strip().splitlines()

@@ -181,6 +181,14 @@ def test_malformed_yaml_and_missing_file(tmp_path):
     assert caught.value.field == "line 4"
     merged = "base: &base {type: box}\nvgc_scene: 1\nobjects: []\nother: {<<: *base, type: sphere}\n"
     assert read_yaml(write(tmp_path, merged))["other"] == {"type": "sphere"}  # a merge may be overridden
+    # libyaml composes on the C stack: 30,000 levels (60 kB) would crash the process, not raise.
+    for depth in (101, 30000):
+        with pytest.raises(vgc.InvalidInputError, match="nested more than 100 levels deep"):
+            vgc.load_scene(write(tmp_path, "vgc_scene: 1\nobjects: " + "[" * depth + "]" * depth))
+    innermost = read_yaml(write(tmp_path, "a: " + "[" * 99 + "]" * 99))["a"]  # 100 levels, the mapping's included
+    for _ in range(98):
+        (innermost,) = innermost
+    assert innermost == []
 
 
 def test_bad_request_names_the_field(tmp_path, fetch):
@@ -212,6 +220,15 @@ def test_bad_request_names_the_field(tmp_path, fetch):
             "trajectory_constraints.constraints",
         ),
         ({"start_state": {"attached_collision_objects": [held]}}, "start_state.attached_collision_objects"),
+        # Misspelt keys, whose values would be dropped: a start left at the scene's, a goal never met.
+        ({"group_name": "arm", "goal_constraint": [{"joint_constraints": [goal]}]}, "goal_constraint"),
+        ({"start_state": {"joint_states": {"name": [], "position": []}}}, "start_state.joint_states"),
+        ({"start_state": {"joint_state": {"name": [], "positions": []}}}, "start_state.joint_state.positions"),
+        ({"goal_constraints": [{"joint_constraint": [goal]}]}, "goal_constraints[0].joint_constraint"),
+        (
+            {"goal_constraints": [{"joint_constraints": [{**goal, "tolerance": 0.1}]}]},
+            "goal_constraints[0].joint_constraints[0].tolerance",
+        ),
     ):
         with pytest.raises(vgc.InvalidInputError) as caught:
             load_request(write(tmp_path, request, "request.yaml"), fetch)
@@ -267,10 +284,28 @@ def test_bad_planning_scene_names_the_field(tmp_path):
         (world({**obstacle, "meshes": [{"vertices": []}]}), f"{first}.meshes"),
         (world({**obstacle, "primitives": [], "primitive_poses": []}), f"{first}.primitives"),
         (world(obstacle, twice, obstacle), "world.collision_objects[2].id"),  # the entry's index, not the object's
+        # A misspelt key would drop what it holds: no obstacles at all, an object without its colour...
+        ({"world": {"collision_object": [obstacle]}}, "world.collision_object"),
+        ({**scene, "robot_sate": {}}, "robot_sate"),
+        ({**scene, "robot_state": {"joint_states": {}}}, "robot_state.joint_states"),
+        (world({**obstacle, "colour": "red"}), f"{first}.colour"),
+        (
+            world({**obstacle, "primitives": [{"type": "box", "dimension": [1, 1, 1]}]}),
+            f"{first}.primitives[0].dimension",
+        ),
+        (
+            world({**obstacle, "primitive_poses": [{**obstacle["primitive_poses"][0], "scale": 2}]}),
+            f"{first}.primitive_poses[0].scale",
+        ),
+        # ... and padding or scaling would grow the robot's shapes beyond vgc's model.
+        ({**scene, "link_padding": [{"link_name": "gripper_link", "padding": 0.05}]}, "link_padding[0].padding"),
+        ({**scene, "link_scale": [{"link_name": "gripper_link", "scale": 1.1}]}, "link_scale[0].scale"),
     ):
         with pytest.raises(vgc.InvalidInputError) as caught:
             vgc.load_scene(write(tmp_path, document))
         assert caught.value.field == field
+    unchanged = {"link_padding": [{"link_name": "gripper_link", "padding": 0}], "link_scale": [{"scale": 1.0}]}
+    assert vgc.load_scene(write(tmp_path, {**scene, **unchanged})).objects[0].id == "a"
 
 
 def test_planning_scenes_as_ros_writes_them(tmp_path):

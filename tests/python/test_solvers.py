@@ -13,7 +13,7 @@ import yaml
 from vgc import _core
 from vgc.cli import main
 from vgc.scene_io import load_request
-from vgc.solvers import joint_goal, resample, solve
+from vgc.solvers import SOLVERS, joint_goal, resample, solve
 
 
 def problem(shared, scenario="table_pick_fetch", index="0002"):
@@ -153,6 +153,19 @@ def test_bad_solver_arguments(shared):
         solve(scene, goal, waypoints=2)
     with pytest.raises(vgc.InvalidInputError, match="goal"):
         joint_goal(scene, {"torso_lift_joint": 0.1})
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        joint_goal(scene, None)
+    assert caught.value.field == "goal"
+    with pytest.raises(vgc.InvalidInputError) as caught:
+        joint_goal("table_pick", {})
+    assert caught.value.field == "scene"
+    # Beyond a limit a goal is refused by every solver, not only by TrajOpt (RRT-Connect would fail).
+    beyond = goal.copy()
+    beyond[1] = 10.0
+    for solver in SOLVERS:
+        with pytest.raises(vgc.InvalidInputError) as caught:
+            solve(scene, beyond, solver)
+        assert caught.value.field == f"goal.{scene.joint_names[1]}"
     # A complex goal is refused, not cut to its real part.
     with pytest.raises(vgc.InvalidInputError, match="real numbers"):
         solve(scene, goal + 1j)

@@ -22,7 +22,7 @@ constexpr int kMaxRrtSearches = 64;
 struct RrtConnectOptions {
   double time_limit = 1.0;  ///< Planning budget (s), at most 1e6.
   int max_samples = 0;      ///< Budget in `samples` (0: none); unlike time, independent of load: a seeded call repeats.
-  double range = 0.0;       ///< Largest tree extension (joint-space norm); 0 = OMPL's default.
+  double range = 0.0;       ///< Largest tree extension (joint-space norm); 0 = OMPL's default, else >= the check step.
   bool dynamic_domain = false;  ///< vgc's dynamic-domain, balanced RRT-Connect instead of OMPL's RRTConnect.
   double resolution = 0.005;    ///< Motion-check step while planning, as a fraction of the space's extent (>= 1e-4).
   bool simplify = true;         ///< Shortcut and reduce the path (OMPL's PathSimplifier, seeded).
