@@ -30,6 +30,11 @@ METHODS = ("ours", "rrt_connect", "fixed_goal", "vg_single", "vg_multi")
 # collides. The sampler draws again instead (PlannerOptions.grasp_draws).
 REJECTED_GRASP = ("invalid_goal", "unreachable_goal", "goal_in_collision")
 INITIALISATIONS = ("straight", "rrt_connect")
+# What a grasp rejected for RRT-Connect's goals (_ik_goals) says, as TrajOpt would.
+IK_REJECTIONS = {
+    "goal_in_collision": "each IK solution found for the grasp pose is in collision",
+    "unreachable_goal": "no IK solution for the grasp pose",
+}
 
 
 @dataclass(frozen=True)
@@ -125,6 +130,7 @@ class _Outcome:
     solve_time: float
     constraint_violation: float
     initial: str = "straight"  # what TrajOpt started from: "straight", "rrt_connect" or "given"
+    message: str = ""  # why it failed (TrajOpt's message)
 
 
 @dataclass(frozen=True)
@@ -167,7 +173,8 @@ class _Solver:
             initial, rejection = self.rrt_path(start, run, deadline)
             if rejection is not None and run.redrawable:  # TrajOpt's own IK would only find it again
                 empty = np.zeros((0, len(self.joints)))
-                return _Outcome(False, rejection, empty, 0.0, 0, time.perf_counter() - started, 0.0)
+                why = IK_REJECTIONS[rejection]
+                return _Outcome(False, rejection, empty, 0.0, 0, time.perf_counter() - started, 0.0, message=why)
         source = "given" if run.initial is not None else "straight" if initial is None else "rrt_connect"
         options.time_limit = max(deadline - time.time(), 1e-3)
         initial = np.zeros((0, 0)) if initial is None else initial
@@ -181,6 +188,7 @@ class _Solver:
             time.perf_counter() - started,
             float(result.constraint_violation),
             source,
+            result.message,
         )
 
     def rrt_path(self, start: np.ndarray, run: _Run, deadline: float) -> tuple[np.ndarray | None, str | None]:
@@ -461,6 +469,7 @@ class _Query:
             "solve_time_s": result.solve_time,
             "constraint_violation": result.constraint_violation,
             "initial": result.initial,
+            "message": result.message,
             **state,
         }
         if at is None:
@@ -918,13 +927,17 @@ def _run_counts(runs) -> dict:
 
 def _outcome_summary(runs) -> str:
     """What a query's runs came to, e.g. '15 TrajOpt run(s), 1485 grasp(s) rejected before
-    optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first)."""
+    optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first), and why
+    the last one that says failed: where every grasp is rejected, that names the obstacle in the way
+    (a target too flat to grasp clear of its table)."""
     counts = _run_counts(runs)
     statuses = Counter(r["status"] for r in runs).most_common()
     listed = ", ".join(f"{status} {count}" for status, count in statuses)
     trajopt, rejected = counts["trajopt_runs"], counts["rejected_grasps"]
     summary = f"{trajopt} TrajOpt run(s), {rejected} grasp(s) rejected before optimising"
-    return f"{summary}; {listed}" if listed else summary
+    summary = f"{summary}; {listed}" if listed else summary
+    last = next((r["message"] for r in reversed(runs) if r.get("message")), "")
+    return f"{summary}; the last: {last}" if last else summary
 
 
 def planner_options_from(fields: dict) -> PlannerOptions:

@@ -697,6 +697,11 @@ def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
     rejected = result.details["rejected_grasps"]
     assert f"{runs - rejected} TrajOpt run(s), {rejected} grasp(s) rejected" in result.message
     assert f"{statuses.pop()} {runs}" in result.message
+    # ... and why the last was rejected: that the arm cannot reach it, or what is in the gripper's way.
+    if case == "out of reach":
+        assert "; the last: the goal pose is beyond the reach" in result.message
+    else:
+        assert "; the last: at the goal pose" in result.message and "from 'shell'" in result.message
 
 
 def test_a_grasp_whose_every_ik_solution_collides_is_drawn_again_not_optimised():
