@@ -1024,10 +1024,21 @@ IK_FIELDS = {
     "distinct_tolerance": (float, not_negative, ()),
     "time_limit": (float, positive, ()),
 }
+
+
+def rrt_check_step() -> float:
+    """RRT-Connect's motion-check step for test_rrt_connect_options's problem: the default resolution
+    times the diagonal of the group's box (continuous joints sampled in [-pi, pi]; the start and
+    goal lie inside it)."""
+    joints = [FETCH.joints[i] for i in GROUP]
+    widths = [j.upper - j.lower if math.isfinite(j.upper - j.lower) else 2 * math.pi for j in joints]
+    return _core.RrtConnectOptions().resolution * math.hypot(*widths)
+
+
 RRT_FIELDS = {
     "time_limit": (float, lambda v: 0 < v <= 1e6, (1e6, 1.1e6)),
     "max_samples": (int, not_negative, ()),
-    "range": (float, not_negative, ()),
+    "range": (float, lambda v: v == 0 or rrt_check_step() <= v < math.inf, ()),
     "resolution": (float, lambda v: 1e-4 <= v < 1.0, (1e-4, 0.9999, 1.0)),
     "waypoints": (int, between(2, 10_000), (10_000, 10_001)),
 }
