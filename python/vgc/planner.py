@@ -65,7 +65,7 @@ class PlannerOptions:
     initialisation: str = "straight"  # TrajOpt's start towards a grasp: "straight" (to IK; the paper) or "rrt_connect".
     refine_from_start: bool = True  # Refine each grasp also afresh from the start (False: the paper's way).
     refine_both: int = 4  # Ours: after this many grasps refined both ways, only the way with the cheapest candidate.
-    afresh_cheapest: int = 3  # Ours, refining afresh alone: only outer runs among this many cheapest (0: all).
+    refine_cheapest: int = 3  # Ours, once the way is decided: only outer runs among this many cheapest (0: all).
     rrt_fallback: int = 5  # Ours: after this many failed outer runs in a row, start from RRT-Connect (0: never).
     refine_loose: bool = True  # Ours: with no candidate after MaxIters, refine the successes found at mu > mu_max.
     stop_final_runs_early: bool = True  # Ours: once nothing more can be committed, outer runs stop within mu_max.
@@ -96,7 +96,7 @@ class PlannerOptions:
             "initialisation": options.initialisation in INITIALISATIONS,
             "rrt_fallback": 0 <= options.rrt_fallback <= 10**6,
             "refine_both": 1 <= options.refine_both <= 10**6,
-            "afresh_cheapest": 0 <= options.afresh_cheapest <= 10**6,
+            "refine_cheapest": 0 <= options.refine_cheapest <= 10**6,
         }
         for name, ok in checks.items():
             if not ok:
@@ -884,14 +884,14 @@ def _refinement_ways(query: _Query, refinements: list) -> tuple | None:
 
 def _ways(ways: tuple | None, outer_costs: list, options: PlannerOptions) -> tuple:
     """The ways to refine the latest success at mu_max (the last of `outer_costs`): both until the
-    ways are decided, then the decided one. Once that is afresh alone, none unless the success's
-    outer run is among the `afresh_cheapest` cheapest so far (0: every one): its cost ranks the
-    refinement's own (docs/grasps.md), and a refinement afresh is the planner's longest run."""
+    ways are decided; then the decided one, and only if the success's outer run is among the
+    `refine_cheapest` cheapest so far (0: every one): its cost ranks the refinement's own either way
+    (docs/grasps.md)."""
     if ways is None:
         return BOTH_WAYS
-    if ways == (AFRESH,) and options.afresh_cheapest > 0:
+    if options.refine_cheapest > 0:
         cheaper = sum(cost < outer_costs[-1] for cost in outer_costs)
-        return ways if cheaper < options.afresh_cheapest else ()
+        return ways if cheaper < options.refine_cheapest else ()
     return ways
 
 

@@ -601,14 +601,15 @@ def test_refinements_go_on_the_way_that_gave_the_cheapest_candidate():
     assert raced.cost >= both.cost - 1e-12
 
 
-def test_once_refined_afresh_alone_only_grasps_with_the_cheapest_outer_runs_are_refined():
-    """Box Shelf, seed 1, decides to refine afresh alone. From then on, a success at mu_max is
-    refined only if its outer run's cost is among the `afresh_cheapest` cheapest of the successes at
-    mu_max so far; with 0, every one is."""
-    scene = vgc.load_scene("box_shelf")
+@pytest.mark.parametrize(("scene_name", "seed", "way"), [("box_shelf", 1, "straight"), ("box_table", 0, "given")])
+def test_once_the_way_is_decided_only_grasps_with_the_cheapest_outer_runs_are_refined(scene_name, seed, way):
+    """Box Shelf, seed 1, decides to refine afresh alone, and Box Table, seed 0, from the committed
+    waypoints alone. From then on, a success at mu_max is refined only if its outer run's cost is
+    among the `refine_cheapest` cheapest of the successes at mu_max so far; with 0, every one is."""
+    scene = vgc.load_scene(scene_name)
     unrefined = {}
     for cheapest in (0, 1, 3):
-        result = plan(scene, method="ours", seed=1, options=planner_options(afresh_cheapest=cheapest))
+        result = plan(scene, method="ours", seed=seed, options=planner_options(refine_cheapest=cheapest))
         assert result.success, result.message
         runs = result.details["iterations"]
         ways = {}
@@ -616,7 +617,7 @@ def test_once_refined_afresh_alone_only_grasps_with_the_cheapest_outer_runs_are_
             if r["kind"] == "refinement":
                 ways.setdefault(r["iteration"], set()).add(r["initial"])
         decided = max(k for k, w in ways.items() if len(w) == 2)  # the last grasp refined both ways
-        assert all(w == {"straight"} for k, w in ways.items() if k > decided)
+        assert all(w == {way} for k, w in ways.items() if k > decided)
         mu_max = result.details["options"]["mu_max"]
         at_mu_max = [r for r in runs if r["kind"] == "outer" and r["success"] and r["mu"] <= mu_max * (1 + 1e-9)]
         unrefined[cheapest] = 0
