@@ -927,9 +927,9 @@ def _run_counts(runs) -> dict:
 
 def _outcome_summary(runs) -> str:
     """What a query's runs came to, e.g. '15 TrajOpt run(s), 1485 grasp(s) rejected before
-    optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first), and why
-    the last one that says failed: where every grasp is rejected, that names the obstacle in the way
-    (a target too flat to grasp clear of its table)."""
+    optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first), then the
+    last run's message that gives one: where every grasp is rejected, it names the obstacle in the
+    gripper's way (a target too flat to grasp clear of its table)."""
     counts = _run_counts(runs)
     statuses = Counter(r["status"] for r in runs).most_common()
     listed = ", ".join(f"{status} {count}" for status, count in statuses)

@@ -80,7 +80,9 @@ for _yaml_class in (YamlLoader, YamlDumper):
 
 
 # Deeper than any scene or request (MoveIt's nest 7 levels): libyaml's composer recurses on the C
-# stack, where 30,000 levels of `{a: {a: ...}}` (60 kB) crash the process instead of raising.
+# stack, where 30,000 levels of `{a: {a: ...}}` (60 kB) crash the process instead of raising. The
+# events that measure the depth first cost about half a load (400 MotionBenchMaker scenes and
+# requests: 4.8 s instead of 4.1).
 MAX_YAML_DEPTH = 100
 
 
@@ -309,7 +311,15 @@ def joint_values(robot: RobotModel, values: dict, base: np.ndarray, fields: Fiel
             raise fields.error(f"{field}.{name}", f"unknown joint '{name}'")
         if name in movable:
             q[movable[name]] = value
-    for i, joint in enumerate(robot.joints):
+    return onto_limits(robot, q, range(len(robot.joints)), fields, field)
+
+
+def onto_limits(robot: RobotModel, q: np.ndarray, joints, fields: Fields, field: str) -> np.ndarray:
+    """`q` with each of `joints` (indices) within LIMIT_SLACK beyond a limit moved onto it; one
+    farther is an error naming it (`field`.joint)."""
+    q = np.array(q, dtype=float)
+    for i in joints:
+        joint = robot.joints[i]
         if not joint.lower - LIMIT_SLACK <= q[i] <= joint.upper + LIMIT_SLACK:
             raise fields.error(f"{field}.{joint.name}", f"{q[i]} is outside the limits [{joint.lower}, {joint.upper}]")
         q[i] = min(max(q[i], joint.lower), joint.upper)

@@ -12,7 +12,7 @@ from . import _core
 from ._fields import Fields, fits_type, is_number, real_vector
 from .errors import invalid
 from .scene import Scene
-from .scene_io import joint_values
+from .scene_io import joint_values, onto_limits
 
 SOLVERS = ("trajopt", "rrt_connect", "rrt_connect_dd")
 """`rrt_connect` is OMPL's RRTConnect; `rrt_connect_dd` vgc's RRT-Connect with dynamic domains, balanced
@@ -137,8 +137,9 @@ def solve(
     goal = real_vector(goal, len(scene.joint_names), "solve", "goal")  # one per group joint
     joints = list(scene.robot.group(scene.group))
     # Beyond a limit, a goal is bad input for every solver (RRT-Connect alone would drop it and fail).
-    named = dict(zip(scene.joint_names, goal, strict=True))
-    goal = joint_values(scene.robot, named, scene.start, Fields("solve"), "goal")[joints]
+    full = scene.start.copy()
+    full[joints] = goal
+    goal = onto_limits(scene.robot, full, joints, Fields("solve"), "goal")[joints]
     model = scene.collision_model
     started = time.perf_counter()
     if rrt_solver is not None:
