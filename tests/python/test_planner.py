@@ -102,10 +102,16 @@ def test_commitment_follows_the_papers_schedule(ours, name):
     assert len(outer) == options.max_iterations
     best = min((r["cost"] for r in refinements if r["success"]), default=None)
     assert result.cost == pytest.approx(best)
-    # Each grasp refined at mu_max is refined from the committed waypoints and afresh, until
-    # refine_both grasps have been; then only the way that gave the cheapest candidate among them.
-    refined = [r["iteration"] for r in outer if r["success"] and r["mu"] <= options.mu_max * (1 + 1e-12)]
-    assert sorted({r["iteration"] for r in refinements}) == refined
+    # Only successes at mu_max are refined: every one whose outer run is among the refine_cheapest
+    # cheapest so far, the others only until the way is decided. Each grasp is refined from the
+    # committed waypoints and afresh, until refine_both grasps have been; then only the way that
+    # gave the cheapest candidate among them.
+    at_mu_max = [r for r in outer if r["success"] and r["mu"] <= options.mu_max * (1 + 1e-12)]
+    refined = {r["iteration"] for r in refinements}
+    assert refined <= {r["iteration"] for r in at_mu_max}
+    for position, run in enumerate(at_mu_max):
+        cheaper = sum(other["cost"] < run["cost"] for other in at_mu_max[:position])
+        assert cheaper >= options.refine_cheapest or run["iteration"] in refined
     assert_refinement_ways(refinements, options.refine_both)
 
 
