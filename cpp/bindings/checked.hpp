@@ -69,8 +69,9 @@ inline std::string describe(py::handle value) {
 }
 
 /// The first value numpy would convert to a float without being a number: an array that holds no
-/// integers or floats, or inside a list or tuple (`depth` > 0) a string, bytes, bool or complex.
-/// Top-level scalars are the type casters' business (a string argument may well be a name).
+/// integers or floats, or inside a list or tuple (`depth` > 0) a string, bytes, bool or complex,
+/// numpy's scalars of those kinds and its times among them. Top-level scalars are the type
+/// casters' business (a string argument may well be a name).
 inline py::handle firstNonNumber(py::handle value, int depth = 0) {
   if (py::isinstance<py::array>(value)) {
     const char kind = py::reinterpret_borrow<py::array>(value).dtype().kind();
@@ -82,9 +83,16 @@ inline py::handle firstNonNumber(py::handle value, int depth = 0) {
     }
     return py::handle();
   }
+  if (depth == 0 || PyFloat_CheckExact(value.ptr()) || PyLong_CheckExact(value.ptr())) return py::handle();
   const bool not_a_number = PyUnicode_Check(value.ptr()) || PyBytes_Check(value.ptr()) || PyBool_Check(value.ptr()) ||
                             PyComplex_Check(value.ptr());
-  return depth > 0 && not_a_number ? value : py::handle();
+  if (not_a_number) return value;
+  // A numpy scalar (np.bool_, np.complex64, np.datetime64, ...) is none of Python's own types.
+  if (py::hasattr(value, "dtype") && py::hasattr(value.attr("dtype"), "kind")) {
+    const std::string kind = py::str(value.attr("dtype").attr("kind"));
+    if (kind != "i" && kind != "u" && kind != "f") return value;
+  }
+  return py::handle();
 }
 
 /// "Class.method", "Class" for constructors, or the function's name.

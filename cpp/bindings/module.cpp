@@ -31,6 +31,18 @@ Eigen::Isometry3d fromMatrix(const Eigen::Matrix4d& matrix) {
   return pose;
 }
 
+/// What a long solve polls for Ctrl-C. A signal reaches Python only between bytecodes, and only on
+/// the main thread, where Python handles signals: there the solve polls for one, and its binding
+/// raises it (KeyboardInterrupt). Elsewhere nothing (the caller's thread sees the signal later).
+std::function<bool()> signalCheck() {
+  const py::object threading = py::module_::import("threading");
+  if (!threading.attr("current_thread")().is(threading.attr("main_thread")())) return {};
+  return [] {
+    py::gil_scoped_acquire gil;
+    return PyErr_CheckSignals() != 0;  // leaves the handler's exception set
+  };
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, core) {
@@ -307,9 +319,23 @@ PYBIND11_MODULE(_core, core) {
 
   m.def("poseGoalClash", &poseGoalClash, py::arg("model"), py::arg("start"), py::arg("goal"), py::arg("tolerance"),
         py::arg("options") = TrajOptOptions());
-  m.def("solveTrajOpt", &solveTrajOpt, py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goal"),
-        py::arg("initial_trajectory"), py::arg("tolerance"), py::arg("waypoints"),
-        py::arg("options") = TrajOptOptions(), py::call_guard<py::gil_scoped_release>());
+  m.def(
+      "solveTrajOpt",
+      [](const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
+         const TrajOptGoal& goal, const Eigen::MatrixXd& initial_trajectory, double tolerance, int waypoints,
+         const TrajOptOptions& options) {
+        const std::function<bool()> signalled = signalCheck();
+        TrajOptResult result;
+        {
+          py::gil_scoped_release release;
+          result =
+              solveTrajOpt(model, joints, start, goal, initial_trajectory, tolerance, waypoints, options, signalled);
+        }
+        if (result.status == "interrupted") throw py::error_already_set();
+        return result;
+      },
+      py::arg("model"), py::arg("joints"), py::arg("start"), py::arg("goal"), py::arg("initial_trajectory"),
+      py::arg("tolerance"), py::arg("waypoints"), py::arg("options") = TrajOptOptions());
 
   Class<RrtConnectOptions>(m, "RrtConnectOptions")
       .def(py::init<>())
@@ -334,21 +360,11 @@ PYBIND11_MODULE(_core, core) {
       .def_readonly("draws", &RrtConnectResult::draws)
       .def_readonly("goal_index", &RrtConnectResult::goal_index);
 
-  // Ctrl-C reaches Python only between bytecodes: on the main thread, where Python handles
-  // signals, the search polls for one and the binding raises it (KeyboardInterrupt).
   m.def(
       "planRrtConnect",
       [](const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
          const std::vector<Eigen::VectorXd>& goals, const RrtConnectOptions& options) {
-        const py::object threading = py::module_::import("threading");
-        const bool main_thread = threading.attr("current_thread")().is(threading.attr("main_thread")());
-        std::function<bool()> signalled;
-        if (main_thread) {
-          signalled = [] {
-            py::gil_scoped_acquire gil;
-            return PyErr_CheckSignals() != 0;  // leaves the handler's exception set
-          };
-        }
+        const std::function<bool()> signalled = signalCheck();
         RrtConnectResult result;
         {
           py::gil_scoped_release release;

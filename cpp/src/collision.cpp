@@ -279,7 +279,8 @@ std::string describeCollision(const CollisionModel& model, const Eigen::VectorXd
   const std::string other =
       deepest->object >= 0 ? "'" + model.objects()[deepest->object].id + "'" : links[deepest->other_link].name;
   char depth[32];
-  std::snprintf(depth, sizeof depth, "%.1f", -1e3 * deepest->distance);
+  const double millimetres = -1e3 * deepest->distance;
+  std::snprintf(depth, sizeof depth, millimetres >= 0.1 ? "%.1f" : "%.1g", millimetres);  // not 0.0 for 1 um
   return links[deepest->link].name + " and " + other + " overlap by " + depth + " mm";
 }
 

@@ -246,7 +246,7 @@ TrajOptGoal TrajOptGoal::poseGoal(int link, const Eigen::Isometry3d& pose) {
 
 TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
                            const TrajOptGoal& goal, const Eigen::MatrixXd& initial_trajectory, double tolerance,
-                           int waypoints, const TrajOptOptions& options) {
+                           int waypoints, const TrajOptOptions& options, const std::function<bool()>& interrupted) {
   const auto clock_start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
   const RobotModel& robot = model.robot();
@@ -411,6 +411,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   double penalty = options.penalty;
   double trust = options.trust_region;
   bool out_of_budget = false;
+  bool stopped = false;  // `interrupted` said so
+  auto stopRequested = [&] { return stopped || (interrupted && (stopped = interrupted())); };
   bool segments_certified = false;  // the last round's per-segment dense checks all passed on q
   result.status = "converged";
   std::vector<Sample> samples = makeSamples(waypoints, steps);
@@ -424,8 +426,10 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     bool collision_left = false;   // the penalties left a collision (beyond the tolerance, or an overlap)
     for (int increase = 0; increase <= options.max_penalty_increases && !out_of_budget; ++increase) {
       for (bool converged = false; !converged;) {
-        if (result.iterations >= options.max_iterations || elapsed() >= options.time_limit) {
-          result.status = result.iterations >= options.max_iterations ? "max_iterations" : "time_limit";
+        if (result.iterations >= options.max_iterations || elapsed() >= options.time_limit || stopRequested()) {
+          result.status = stopped                                       ? "interrupted"
+                          : result.iterations >= options.max_iterations ? "max_iterations"
+                                                                        : "time_limit";
           out_of_budget = true;
           break;
         }
@@ -467,7 +471,8 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
             converged = true;
             break;
           }
-          if (elapsed() >= options.time_limit) break;  // the check atop the SQP loop ends the call
+          // The check atop the SQP loop ends the call.
+          if (elapsed() >= options.time_limit || stopRequested()) break;
         }
       }
       // Out of budget nothing below can change q: the final measurement covers it.
@@ -515,6 +520,13 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     trust = std::max(trust, 0.1 * options.trust_region);  // as after a penalty increase: new rows to meet
   }
 
+  if (stopped) {
+    result.trajectory = q;
+    result.cost = trajectoryCost(q);
+    result.message = "interrupted";
+    result.solve_time = elapsed();
+    return result;
+  }
   // Measure the result: violations over the final samples (every pair), goal errors, dense check.
   result.trajectory = q;
   result.cost = trajectoryCost(q);

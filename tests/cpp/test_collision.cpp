@@ -201,6 +201,10 @@ TEST(CollisionModel, ACollisionIsDescribedByItsDeepestPair) {
   far_wall.pose.translation().x() = 0.61;  // faces at x = 0.51 and 0.71, the ball reaching back to 0.7
   const CollisionModel model(test::slider(), {near_wall, far_wall});
   EXPECT_EQ(describeCollision(model, Eigen::VectorXd::Constant(1, 0.8)), "ball and 'near' overlap by 30.0 mm");
+  // 2 um into the near wall alone (its face at 0.87, the ball's at x + 0.1): not "0.0 mm".
+  const CollisionModel near_only(test::slider(), {near_wall});
+  EXPECT_EQ(describeCollision(near_only, Eigen::VectorXd::Constant(1, 0.770002)),
+            "ball and 'near' overlap by 0.002 mm");
   EXPECT_EQ(describeCollision(model, Eigen::VectorXd::Constant(1, -1.0)), "");
   EXPECT_THROW(describeCollision(model, Eigen::VectorXd::Zero(2)), InvalidInput);
 }

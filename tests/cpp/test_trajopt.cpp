@@ -221,6 +221,30 @@ TEST(TrajOpt, PoseGoalIsReachedAroundATable) {
   EXPECT_TRUE(result.dense_check_passed);
 }
 
+TEST(TrajOpt, AnInterruptStopsTheCallBeforeTheNextSubproblem) {
+  const auto robot = test::fetch();
+  const CollisionModel model(robot, tableScene());
+  const auto& joints = robot->group("arm_with_torso");
+  const int gripper = robot->linkIndex("gripper_link");
+  const Eigen::VectorXd start = robot->namedConfiguration("ready");
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.translation() = Eigen::Vector3d(0.7, -0.15, 0.85);
+  const TrajOptGoal goal = TrajOptGoal::poseGoal(gripper, target);
+  const TrajOptResult whole = solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 20);
+  ASSERT_TRUE(whole.success) << whole.message;
+  ASSERT_GT(whole.solves, 1);
+  int polls = 0;
+  const TrajOptResult result =
+      solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 20, {}, [&] { return ++polls > 1; });
+  EXPECT_FALSE(result.success);
+  EXPECT_EQ(result.status, "interrupted");
+  EXPECT_EQ(result.message, "interrupted");
+  EXPECT_EQ(result.solves, 1);  // polled before each subproblem, and stopped at the second poll
+  EXPECT_EQ(polls, 2);
+  EXPECT_EQ(result.trajectory.rows(), 20);
+  EXPECT_FALSE(result.dense_check_passed);
+}
+
 TEST(TrajOpt, ImpossibleProblemFailsWithAReason) {
   // One prismatic joint cannot get past a wall: any answer must be a failure.
   auto robot = test::slider();

@@ -3,6 +3,7 @@
 /// @brief TrajOpt's sequential convex optimisation (QPs solved by Ipopt): smooth, collision-free, reaching a goal.
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -71,7 +72,7 @@ struct TrajOptOptions {
 struct TrajOptResult {
   bool success = false;  ///< Violations within the tolerance and the dense check passed.
   std::string status;    ///< converged; max_iterations or time_limit; violation_above_tolerance or dense_check_failed
-                         ///< (converged to a point that fails); or why the call stopped before optimising.
+                         ///< (converged to a point that fails); interrupted; or why it stopped before optimising.
   std::string message;   ///< Why it failed (empty on success).
   Eigen::MatrixXd trajectory;           ///< N x joints, group order; row 0 is the start.
   double cost = 0.0;                    ///< trajectoryCost with unit weights.
@@ -101,8 +102,13 @@ std::string poseGoalClash(const CollisionModel& model, const Eigen::VectorXd& st
 /// The paper's five inputs: start, goal, initial trajectory (N x joints; empty: straight line
 /// in joint space to the joint goal, or to the IK solution nearest the start for a pose goal),
 /// constraint tolerance `tolerance` (mu), and number of waypoints `waypoints` (N).
+///
+/// `interrupted`, if given, is polled on the calling thread before each convex subproblem (for a
+/// signal, as Ctrl-C); once it returns true the call stops, a failure with status "interrupted"
+/// and its last iterate, unchecked.
 TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
                            const TrajOptGoal& goal, const Eigen::MatrixXd& initial_trajectory, double tolerance,
-                           int waypoints, const TrajOptOptions& options = {});
+                           int waypoints, const TrajOptOptions& options = {},
+                           const std::function<bool()>& interrupted = {});
 
 }  // namespace vgc
