@@ -124,7 +124,9 @@ def real_vector(value, length: int, source: str, field: str) -> np.ndarray:
         vector = np.asarray(value)
     except (TypeError, ValueError):  # ragged
         raise invalid(source, field, f"expected {length} numbers, got {brief(value)}") from None
-    if vector.dtype.kind not in "iuf" or vector.shape != (length,):
+    # numpy reads a bool among numbers as 0 or 1: the values themselves say whether one is there.
+    has_bool = vector.ndim == 1 and any(isinstance(v, (bool, np.bool_)) for v in np.asarray(value, dtype=object))
+    if vector.dtype.kind not in "iuf" or vector.shape != (length,) or has_bool:
         raise invalid(source, field, f"expected {length} real numbers, got {brief(value)}")
     vector = vector.astype(float)
     if not np.all(np.isfinite(vector)):
@@ -145,9 +147,13 @@ def is_number(value) -> bool:
 
 
 def fits_type(value, kind) -> bool:
-    """Whether `value` is of the annotated type `kind` (finite where a float)."""
+    """Whether `value` is of the annotated type `kind` (finite where a float: an int too large for
+    one is not)."""
     if kind is float:
-        return is_number(value) and math.isfinite(value)
+        try:
+            return is_number(value) and math.isfinite(value)
+        except OverflowError:
+            return False
     if kind is int:
         return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
     if kind is bool:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import _core
-from ._fields import checked_fields, fits_type
+from ._fields import brief, checked_fields, fits_type
 from .errors import invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
 from .scene import Scene, SceneObject
@@ -44,7 +44,7 @@ class PlannerOptions:
     mu_max: float = 1e-3  # Final constraint tolerance: no answer violates a constraint (past its own tolerance) more.
     mu0_factor: float = 100.0  # mu0 = mu0_factor * mu_max: the relaxed tolerance of the first iterations.
     mu_decay: float = 0.1  # mu is multiplied by this at each commitment step, down to mu_max.
-    max_iterations: int = 15  # MaxIters: TrajOpt runs towards sampled grasps (refinements, rejections not counted).
+    max_iterations: int = 15  # MaxIters: outer iterations, each a grasp drawn until TrajOpt optimises towards one.
     waypoints: int = 25  # N0: waypoints over the whole horizon.
     commit_fraction: float = 0.2  # Share of the current horizon's waypoints committed per commitment step.
     max_committed: float = 0.4  # Upper bound on committed waypoints, as a share of N0.
@@ -497,6 +497,12 @@ def plan(
     """
     if not isinstance(scene, Scene):
         raise invalid("plan", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
+    scene = scene.snapshot()  # a thread that edits the scene meanwhile changes neither plan nor answer
+    if recording is not None:
+        from .recording import Recording  # rerun loads only when a recording is asked for
+
+        if not isinstance(recording, Recording):
+            raise invalid("plan", "recording", f"expected a vgc.recording.Recording, got {brief(recording)}")
     if options is not None and not isinstance(options, PlannerOptions):
         raise invalid("plan", "options", f"expected PlannerOptions (planner_options), got {type(options).__name__}")
     options = (options or PlannerOptions()).validate()
@@ -594,8 +600,8 @@ def _draws(
 ) -> _Draws:
     """One outer iteration: TrajOpt from `start_group` to a random grasp (from an RRT-Connect path
     to it where `rrt`, else from the straight line), all drawn from the iteration's own generator. A
-    grasp TrajOpt rejects before optimising is drawn again, up to grasp_draws draws, so MaxIters
-    counts runs that optimised. None where it starts after `deadline`: an iteration limit beyond
+    grasp TrajOpt rejects before optimising is drawn again, up to grasp_draws draws, so an iteration
+    mostly ends in a run that optimised. None where it starts after `deadline`: an iteration limit beyond
     what the budget allows costs nothing. Pure: the caller logs and records what it returns, in
     order."""
     if deadline - time.time() <= 0:
@@ -920,13 +926,15 @@ def _best_or_failure(query: _Query, best):
 
 
 def _run_counts(runs) -> dict:
-    """The result's `trajopt_runs` (outer runs and refinements) and `rejected_grasps`."""
-    kinds = Counter(r["kind"] for r in runs)
-    return {"trajopt_runs": kinds["outer"] + kinds["refinement"], "rejected_grasps": kinds["rejected"]}
+    """The result's `trajopt_runs` (outer runs and refinements that optimised) and `rejected_grasps`
+    (grasps rejected before optimising: those drawn again, and an iteration's last draw)."""
+    rejected = sum(r["kind"] == "rejected" or r["status"] in REJECTED_GRASP for r in runs)
+    optimised = sum(r["kind"] in ("outer", "refinement") and r["status"] not in REJECTED_GRASP for r in runs)
+    return {"trajopt_runs": optimised, "rejected_grasps": rejected}
 
 
 def _outcome_summary(runs) -> str:
-    """What a query's runs came to, e.g. '15 TrajOpt run(s), 1485 grasp(s) rejected before
+    """What a query's runs came to, e.g. '0 TrajOpt run(s), 1500 grasp(s) rejected before
     optimising; unreachable_goal 1422, invalid_goal 78' (statuses most frequent first), then the
     last run's message that gives one: where every grasp is rejected, it names the obstacle in the
     gripper's way (a target too flat to grasp clear of its table)."""

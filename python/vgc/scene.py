@@ -1,5 +1,6 @@
 """The in-memory scene: a robot, its start configuration and primitive objects in the robot base frame."""
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -167,9 +168,15 @@ class Scene:
     _collision: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        self._check()
+
+    def _check(self):
         """Checks the fields a hand-built scene could get wrong (InvalidInputError naming them);
-        the start becomes a float array."""
-        source = self.source or (self.name if isinstance(self.name, str) else "Scene")
+        the start and the base pose become float arrays of their own."""
+        for name in ("name", "robot_name", "source"):
+            if not isinstance(getattr(self, name), str):
+                raise invalid("Scene", name, f"expected a string, got {brief(getattr(self, name))}")
+        source = self.source or self.name
         if not isinstance(self.robot, RobotModel):
             raise invalid(source, "robot", f"expected a RobotModel, got {type(self.robot).__name__}")
         if not isinstance(self.group, str) or self.group not in self.robot.groupNames():
@@ -186,6 +193,22 @@ class Scene:
             raise invalid(source, "target", f"expected an object id or None, got {brief(self.target)}")
         if self.fixed_grasp is not None:
             self.fixed_grasp = grasp_parameters(self.fixed_grasp, source)
+        try:
+            base_pose = np.array(self.base_pose, dtype=float)
+        except (TypeError, ValueError):
+            base_pose = None
+        if base_pose is None or base_pose.shape != (4, 4) or not np.all(np.isfinite(base_pose)):
+            raise invalid(source, "base_pose", f"expected a finite 4 x 4 transform, got {brief(self.base_pose)}")
+        self.base_pose = base_pose
+
+    def snapshot(self) -> "Scene":
+        """This scene as it is now, checked again (a field set after construction is checked here):
+        a copy that later changes to this scene leave alone. Its robot, objects and collision model
+        are shared, since none of them can change."""
+        copied = copy.copy(self)
+        copied._check()
+        copied.objects, copied.fixed_grasp = list(self.objects), copy.deepcopy(copied.fixed_grasp)
+        return copied
 
     def object(self, object_id: str) -> SceneObject:
         for obj in self.objects:

@@ -10,6 +10,7 @@ every run); the count of inputs tried is printed (`pytest -s`) and written to th
 
 import collections
 import copy
+import dataclasses
 import faulthandler
 import functools
 import math
@@ -1161,6 +1162,46 @@ def test_a_bool_is_no_number_for_the_core():
     options = _core.TrajOptOptions()
     options.max_iterations, options.safety_distance = np.int64(7), np.float32(0.5)  # numpy numbers are numbers
     assert (options.max_iterations, options.safety_distance) == (7, 0.5)
+
+
+def test_numpy_scalars_that_are_no_real_numbers_are_refused_inside_lists():
+    """numpy converts np.bool_, complex64 (dropping the imaginary part) and times to floats: inside
+    a list the core refuses them as it refuses Python's bools and complexes."""
+    tuck = FETCH.namedConfiguration("tuck")
+    for bad in (np.True_, np.complex64(0.3 + 5j), np.timedelta64(1, "s"), np.datetime64("2026-12-21")):
+        q = [*tuck[:-1].tolist(), bad]
+        assert_rejected(attempt("linkPose", _core.linkPose, FETCH, q, 0), "q")
+    link_pose = _core.linkPose(FETCH, [*tuck[:-1].tolist(), np.float32(tuck[-1])], 0)  # numbers stay numbers
+    assert np.allclose(link_pose, _core.linkPose(FETCH, tuck, 0))
+
+
+def test_python_fields_refuse_bools_among_numbers_and_ints_too_large_for_a_float():
+    for position in ([True, 0.0, 1.0], [np.True_, 0.0, 1.0]):
+        outcome = attempt("SceneObject", vgc.SceneObject, "a", "box", (0.1, 0.1, 0.1), position, (0, 0, 0, 1))
+        assert_rejected(outcome, "position")
+    for overrides, field in (({"mu_max": 10**400}, "mu_max"), ({"grasp": {"clearance": 10**400}}, "clearance")):
+        assert_rejected(attempt("planner_options", functools.partial(vgc.planner_options, **overrides)), field)
+
+
+def test_a_scene_changed_after_construction_is_checked_when_planned(shared):
+    scene = vgc.load_scene("cylinder_2")
+    for name, value in (("start", [0.0] * 3), ("objects", [*scene.objects, "junk"]), ("name", 42)):
+        changed = copy.copy(scene)
+        setattr(changed, name, value)
+        assert_rejected(attempt("plan", vgc.plan, changed), name)
+        assert_rejected(attempt("solve", vgc.solve, changed, np.zeros(len(scene.joint_names))), name)
+    assert_rejected(attempt("plan", functools.partial(vgc.plan, scene, recording="out.rrd")), "recording")
+
+
+def test_a_result_keeps_the_scene_as_planned():
+    scene = vgc.load_scene("cylinder_2")
+    result = vgc.plan(scene, method="vg_single", seed=0)
+    before = result.to_json()
+    scene.objects.append(dataclasses.replace(scene.objects[0], id="added"))
+    scene.start = scene.start + 0.1
+    scene.name = "renamed"
+    assert result.to_json() == before
+    assert np.array_equal(result.trajectory[0], result.scene.start[scene.robot.group(scene.group)])
 
 
 @examples(60)

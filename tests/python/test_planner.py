@@ -148,7 +148,12 @@ def test_rejected_grasps_are_drawn_again(ours, name):
     records = ours[name].details["iterations"]
     rejected = [r for r in records if r["kind"] == "rejected"]
     assert all(r["status"] in REJECTED_GRASP and r["sqp_iterations"] == 0 for r in rejected)
-    assert ours[name].details["rejected_grasps"] == len(rejected)
+    # An iteration's last draw, when rejected too, ends the iteration as its outer record.
+    last_rejected = [r for r in records if r["kind"] == "outer" and r["status"] in REJECTED_GRASP]
+    assert all(r["sqp_iterations"] == 0 for r in last_rejected)
+    assert ours[name].details["rejected_grasps"] == len(rejected) + len(last_rejected)
+    optimised = [r for r in records if r["kind"] in ("outer", "refinement") and r["status"] not in REJECTED_GRASP]
+    assert ours[name].details["trajopt_runs"] == len(optimised)
     outer = [r for r in records if r["kind"] == "outer"]
     assert [r["iteration"] for r in outer] == list(range(options.max_iterations))
     for run in outer:
@@ -696,7 +701,10 @@ def test_impossible_grasp_tasks_end_quickly_with_a_reason(case):
     assert not result.success and result.status == "no_solution"
     # Every grasp is rejected before optimising (the quick checks), each iteration after its draws.
     assert all(r["sqp_iterations"] == 0 for r in result.details["iterations"])
-    assert result.details["rejected_grasps"] == PlannerOptions().max_iterations * (PlannerOptions().grasp_draws - 1)
+    # None of them optimised: each of the MaxIters iterations rejected its every draw.
+    options = PlannerOptions()
+    assert result.details["rejected_grasps"] == options.max_iterations * options.grasp_draws
+    assert result.details["trajopt_runs"] == 0
     statuses = {r["status"] for r in result.details["iterations"]}
     assert statuses == {"unreachable_goal" if case == "out of reach" else "invalid_goal"}
     # The message counts the two kinds of run apart and names what they came to.
