@@ -214,11 +214,24 @@ def _scenes(args) -> int:
     return 0
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help that names each option's default, where it has one worth naming."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if default is None or default is False or default == [] or default == argparse.SUPPRESS or "%(default)" in text:
+            return text
+        shown = " ".join(default) if isinstance(default, list) else "%(default)s"
+        return f"{text} (default: {shown})" if text else f"default: {shown}"
+
+
 class _Parser(argparse.ArgumentParser):
-    """No abbreviated options (`--see 3` is not `--seed 3`), in every subcommand: their parsers are
-    of the class of the one they hang from."""
+    """No abbreviated options (`--see 3` is not `--seed 3`), and each default in the help, in every
+    subcommand: their parsers are of the class of the one they hang from."""
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _DefaultsFormatter)
         super().__init__(*args, allow_abbrev=False, **kwargs)
 
 
@@ -234,9 +247,9 @@ def parser() -> argparse.ArgumentParser:
     solve_command = commands.add_parser("solve", help="solve a request's joint goal with TrajOpt or RRT-Connect")
     solve_command.add_argument("--scene", required=True, help="a vgc scene or a MoveIt PlanningScene YAML")
     solve_command.add_argument("--request", required=True, help="a MotionPlanRequest YAML (start state, joint goal)")
-    solve_command.add_argument("--solver", choices=SOLVERS, default="trajopt")
-    solve_command.add_argument("--seed", type=int, default=0)
-    solve_command.add_argument("--waypoints", type=int, default=30)
+    solve_command.add_argument("--solver", choices=SOLVERS, default="trajopt", help="the planner")
+    solve_command.add_argument("--seed", type=int, default=0, help="RRT-Connect's seed (TrajOpt is deterministic)")
+    solve_command.add_argument("--waypoints", type=int, default=30, help="N: waypoints of the trajectory")
     solve_command.add_argument("--time-limit", type=float, default=10.0, help="seconds")
     solve_command.add_argument(
         "--initial", choices=("straight", *RRT_SOLVERS), default="straight", help="TrajOpt's initial trajectory"
@@ -253,8 +266,8 @@ def parser() -> argparse.ArgumentParser:
     plan_command.add_argument("--scene", required=True, help="a built-in scene, a vgc scene or a MoveIt PlanningScene")
     plan_command.add_argument("--request", help="a MotionPlanRequest YAML giving the start state")
     plan_command.add_argument("--target", help="the object to grasp (default: the scene's target)")
-    plan_command.add_argument("--method", choices=METHODS, default="ours")
-    plan_command.add_argument("--seed", type=int, default=0)
+    plan_command.add_argument("--method", choices=METHODS, default="ours", help="ours or a baseline")
+    plan_command.add_argument("--seed", type=int, default=0, help="every random choice follows from it")
     plan_command.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds")
     plan_command.add_argument(
         "--batch", type=int, default=1, help="at least this many grasps per commitment check (1: the paper's loop)"
@@ -271,7 +284,8 @@ def parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a PlannerOptions field (grasp.NAME for GraspOptions) over its default; repeatable",
+        help="a PlannerOptions field (grasp.NAME for GraspOptions) over its default; repeatable "
+        "(time_limit, batch and workers are the flags above)",
     )
     plan_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     plan_command.add_argument("--record", help="write a rerun recording (.rrd) of the whole plan here")
@@ -282,18 +296,18 @@ def parser() -> argparse.ArgumentParser:
         "generate", help="randomised scenes, each checked to have a valid start and a plannable grasp"
     )
     generate.add_argument("--kind", choices=("table", "shelf"), required=True)
-    generate.add_argument("--count", type=int, default=10)
-    generate.add_argument("--seed", type=int, default=0)
+    generate.add_argument("--count", type=int, default=10, help="scenes to write")
+    generate.add_argument("--seed", type=int, default=0, help="scene i is generated from seed SEED + i")
     generate.add_argument("--out", required=True, help="folder for the scene files")
     generate.set_defaults(run=_generate)
     bench = commands.add_parser("bench", help="trials over scenes x methods x seeds, resumable (docs/experiments.md)")
     bench.add_argument("--scenes", nargs="+", default=["paper"], help="paper, scene names, files, folders, mbm:DIR[:N]")
-    bench.add_argument("--methods", nargs="+", default=list(METHODS))
+    bench.add_argument("--methods", nargs="+", default=list(METHODS), help="methods to run")
     bench.add_argument("--trials", type=int, default=300, help="seeded trials per scene and method")
     bench.add_argument("--seed", type=int, default=0, help="trial i runs with seed SEED + i")
     bench.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds per trial")
     bench.add_argument("--workers", type=int, default=0, help="local processes (0: one per core)")
-    bench.add_argument("--executor", choices=("local", "dask"), default="local")
+    bench.add_argument("--executor", choices=("local", "dask"), default="local", help="where the trials run")
     bench.add_argument("--scheduler", help="Dask scheduler address (with --executor dask)")
     bench.add_argument("--out", required=True, help="folder for trials.jsonl (rerun to resume)")
     bench.add_argument(
@@ -301,7 +315,8 @@ def parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a PlannerOptions field (grasp.NAME for GraspOptions) over its default; repeatable",
+        help="a PlannerOptions field (grasp.NAME for GraspOptions) over its default; repeatable "
+        "(time_limit is --time-limit)",
     )
     bench.add_argument("--quiet", action="store_true", help="no progress bar")
     bench.set_defaults(run=_bench)

@@ -132,3 +132,39 @@ def test_ctrl_c_prints_one_line_and_exits_130(shared):
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130 and err.strip().splitlines()[-1] == "vgc: interrupted", err
     assert time.perf_counter() - signalled < 30.0  # not the 120 s the search had left
+
+
+def test_ctrl_c_stops_a_long_trajopt_solve_before_its_next_subproblem(shared):
+    """SIGINT in the middle of a TrajOpt solve of 1000 waypoints (100 SQP iterations, 10-20 s on the
+    2-core VM, each QP well under a second) ends `vgc solve` within about one QP, not at the end."""
+    folder = shared / "mbm" / "fetch" / "cage_fetch"
+    command = [sys.executable, "-m", "vgc.cli", "solve", "--scene", str(folder / "scene0002.yaml")]
+    command += ["--request", str(folder / "request0002.yaml"), "--solver", "trajopt", "--waypoints", "1000"]
+    command += ["--time-limit", "120"]
+    default = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default)
+    time.sleep(4.0)  # past the imports, into the SQP
+    assert process.poll() is None, process.communicate()
+    signalled = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130 and err.strip().splitlines()[-1] == "vgc: interrupted", err
+    assert time.perf_counter() - signalled < 3.0
+
+
+@pytest.mark.parametrize(
+    "command, shown",
+    [
+        (["solve"], ["--waypoints WAYPOINTS", "(default: 30)", "(default: trajopt)", "(default: 10.0)"]),
+        (["plan"], ["(default: ours)", "(default: 30.0)", "(default: 0)"]),
+        (["bench"], ["(default: 300)", "(default: ours rrt_connect fixed_goal vg_single vg_multi)"]),
+    ],
+)
+def test_every_subcommand_names_its_defaults_in_its_help(command, shown, capsys):
+    with pytest.raises(SystemExit) as exit_status:
+        main([*command, "--help"])
+    assert exit_status.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())  # argparse wraps lines at the terminal's width
+    for part in shown:
+        assert part in text
+    assert "(default: None)" not in text and "(default: False)" not in text
