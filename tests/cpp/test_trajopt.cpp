@@ -204,17 +204,25 @@ TEST(TrajOpt, FreeSpaceJointGoalGivesTheStraightLine) {
   EXPECT_LT((result.trajectory.bottomRows(1).transpose() - goal).norm(), 1e-9);
 }
 
+namespace {
+
+/// Fetch from "ready" to a gripper pose above the table of tableScene(), at gripper level.
+struct TableReach {
+  std::shared_ptr<const RobotModel> robot = test::fetch();
+  CollisionModel model{robot, tableScene()};
+  std::vector<int> joints = robot->group("arm_with_torso");
+  Eigen::VectorXd start = robot->namedConfiguration("ready");
+  TrajOptGoal goal = TrajOptGoal::poseGoal(robot->linkIndex("gripper_link"),
+                                           Eigen::Isometry3d(Eigen::Translation3d(0.7, -0.15, 0.85)));
+};
+
+}  // namespace
+
 TEST(TrajOpt, PoseGoalIsReachedAroundATable) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, tableScene());
-  const auto& joints = robot->group("arm_with_torso");
-  const int gripper = robot->linkIndex("gripper_link");
-  const Eigen::VectorXd start = robot->namedConfiguration("ready");
-  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
-  target.translation() = Eigen::Vector3d(0.7, -0.15, 0.85);  // above the table, gripper level
+  const TableReach reach;
   TrajOptOptions options;
   const TrajOptResult result =
-      solveTrajOpt(model, joints, start, TrajOptGoal::poseGoal(gripper, target), Eigen::MatrixXd(), 1e-3, 20, options);
+      solveTrajOpt(reach.model, reach.joints, reach.start, reach.goal, Eigen::MatrixXd(), 1e-3, 20, options);
   ASSERT_TRUE(result.success) << result.message << " " << result.status;
   EXPECT_LE(result.goal_position_error, options.position_tolerance * std::sqrt(3.0) + 1e-3);
   EXPECT_LE(result.goal_orientation_error, options.orientation_tolerance * std::sqrt(3.0) + 1e-3);
@@ -222,20 +230,14 @@ TEST(TrajOpt, PoseGoalIsReachedAroundATable) {
 }
 
 TEST(TrajOpt, AnInterruptStopsTheCallBeforeTheNextSubproblem) {
-  const auto robot = test::fetch();
-  const CollisionModel model(robot, tableScene());
-  const auto& joints = robot->group("arm_with_torso");
-  const int gripper = robot->linkIndex("gripper_link");
-  const Eigen::VectorXd start = robot->namedConfiguration("ready");
-  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
-  target.translation() = Eigen::Vector3d(0.7, -0.15, 0.85);
-  const TrajOptGoal goal = TrajOptGoal::poseGoal(gripper, target);
-  const TrajOptResult whole = solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 20);
+  const TableReach reach;
+  const TrajOptResult whole =
+      solveTrajOpt(reach.model, reach.joints, reach.start, reach.goal, Eigen::MatrixXd(), 1e-3, 20);
   ASSERT_TRUE(whole.success) << whole.message;
   ASSERT_GT(whole.solves, 1);
   int polls = 0;
-  const TrajOptResult result =
-      solveTrajOpt(model, joints, start, goal, Eigen::MatrixXd(), 1e-3, 20, {}, [&] { return ++polls > 1; });
+  const TrajOptResult result = solveTrajOpt(reach.model, reach.joints, reach.start, reach.goal, Eigen::MatrixXd(), 1e-3,
+                                            20, {}, [&] { return ++polls > 1; });
   EXPECT_FALSE(result.success);
   EXPECT_EQ(result.status, "interrupted");
   EXPECT_EQ(result.message, "interrupted");

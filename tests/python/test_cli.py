@@ -115,41 +115,38 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     assert a_file.read_text() == "" and list(tmp_path.iterdir()) == [a_file]
 
 
-def test_ctrl_c_prints_one_line_and_exits_130(shared):
-    """SIGINT in the middle of a long RRT-Connect search ends `vgc solve` at once, with one line and
-    the shell's status for SIGINT. OMPL's RRT-Connect (seed 0) finds no path on bookshelf_small 0002
-    in 30 s on the 2-core VM, so it is still searching at the signal."""
-    folder = shared / "mbm" / "fetch" / "bookshelf_small_fetch"
-    command = [sys.executable, "-m", "vgc.cli", "solve", "--scene", str(folder / "scene0002.yaml")]
-    command += ["--request", str(folder / "request0002.yaml"), "--solver", "rrt_connect", "--time-limit", "120"]
+def interrupt_solve(arguments: list[str], after: float = 4.0) -> float:
+    """Runs `vgc solve` with `arguments`, sends SIGINT `after` seconds in (past the imports, while it
+    still works), checks that it ends with one line and the shell's status for SIGINT, and returns
+    how long it took to end after the signal."""
+    command = [sys.executable, "-m", "vgc.cli", "solve", *arguments]
     # SIGINT as a terminal gives it, even where the test runner was started with SIGINT ignored.
     default = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default)
-    time.sleep(4.0)  # past the imports, into the search
+    time.sleep(after)
     assert process.poll() is None, process.communicate()
     signalled = time.perf_counter()
     process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
+    _, err = process.communicate(timeout=120)
     assert process.returncode == 130 and err.strip().splitlines()[-1] == "vgc: interrupted", err
-    assert time.perf_counter() - signalled < 30.0  # not the 120 s the search had left
+    return time.perf_counter() - signalled
+
+
+def test_ctrl_c_prints_one_line_and_exits_130(shared):
+    """SIGINT in the middle of a long RRT-Connect search ends `vgc solve` at once. OMPL's RRT-Connect
+    (seed 0) finds no path on bookshelf_small 0002 in 30 s on the 2-core VM, so it is still searching
+    at the signal."""
+    folder = shared / "mbm" / "fetch" / "bookshelf_small_fetch"
+    problem = ["--scene", str(folder / "scene0002.yaml"), "--request", str(folder / "request0002.yaml")]
+    assert interrupt_solve([*problem, "--solver", "rrt_connect", "--time-limit", "120"]) < 30.0  # not the 120 s left
 
 
 def test_ctrl_c_stops_a_long_trajopt_solve_before_its_next_subproblem(shared):
     """SIGINT in the middle of a TrajOpt solve of 1000 waypoints (100 SQP iterations, 10-20 s on the
     2-core VM, each QP well under a second) ends `vgc solve` within about one QP, not at the end."""
     folder = shared / "mbm" / "fetch" / "cage_fetch"
-    command = [sys.executable, "-m", "vgc.cli", "solve", "--scene", str(folder / "scene0002.yaml")]
-    command += ["--request", str(folder / "request0002.yaml"), "--solver", "trajopt", "--waypoints", "1000"]
-    command += ["--time-limit", "120"]
-    default = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default)
-    time.sleep(4.0)  # past the imports, into the SQP
-    assert process.poll() is None, process.communicate()
-    signalled = time.perf_counter()
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=120)
-    assert process.returncode == 130 and err.strip().splitlines()[-1] == "vgc: interrupted", err
-    assert time.perf_counter() - signalled < 3.0
+    problem = ["--scene", str(folder / "scene0002.yaml"), "--request", str(folder / "request0002.yaml")]
+    assert interrupt_solve([*problem, "--solver", "trajopt", "--waypoints", "1000", "--time-limit", "120"]) < 3.0
 
 
 @pytest.mark.parametrize(
