@@ -10,6 +10,7 @@
 // - a last overload that pybind11 reaches only when no other overload converts the arguments,
 //   which raises InvalidInput naming the first argument that does not convert and what it expects.
 
+#include <pybind11/gil_safe_call_once.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
@@ -69,9 +70,9 @@ inline std::string describe(py::handle value) {
 }
 
 /// The first value numpy would convert to a float without being a number: an array that holds no
-/// integers or floats, or inside a list or tuple (`depth` > 0) a string, bytes, bool or complex,
-/// numpy's scalars of those kinds and its times among them. Top-level scalars are the type
-/// casters' business (a string argument may well be a name).
+/// integers or floats, or inside a list or tuple (`depth` > 0) a string, bytes, bool or complex, or
+/// a numpy scalar that is no integer or float (np.bool_, np.complex64, np.datetime64, ...). Top-level
+/// scalars are the type casters' business (a string argument may well be a name).
 inline py::handle firstNonNumber(py::handle value, int depth = 0) {
   if (py::isinstance<py::array>(value)) {
     const char kind = py::reinterpret_borrow<py::array>(value).dtype().kind();
@@ -83,16 +84,28 @@ inline py::handle firstNonNumber(py::handle value, int depth = 0) {
     }
     return py::handle();
   }
-  if (depth == 0 || PyFloat_CheckExact(value.ptr()) || PyLong_CheckExact(value.ptr())) return py::handle();
-  const bool not_a_number = PyUnicode_Check(value.ptr()) || PyBytes_Check(value.ptr()) || PyBool_Check(value.ptr()) ||
-                            PyComplex_Check(value.ptr());
-  if (not_a_number) return value;
-  // A numpy scalar (np.bool_, np.complex64, np.datetime64, ...) is none of Python's own types.
-  if (py::hasattr(value, "dtype") && py::hasattr(value.attr("dtype"), "kind")) {
-    const std::string kind = py::str(value.attr("dtype").attr("kind"));
-    if (kind != "i" && kind != "u" && kind != "f") return value;
-  }
-  return py::handle();
+  PyObject* const item = value.ptr();
+  if (depth == 0 || PyFloat_CheckExact(item) || PyLong_CheckExact(item)) return py::handle();
+  if (PyUnicode_Check(item) || PyBytes_Check(item) || PyBool_Check(item) || PyComplex_Check(item)) return value;
+  if (PyFloat_Check(item) || PyLong_Check(item)) return py::handle();  // np.float64, an IntEnum
+  // numpy's abstract scalar types, looked up once (the import may let another thread run: a plain
+  // static could deadlock on it) and kept for the process.
+  PYBIND11_CONSTINIT static py::gil_safe_call_once_and_store<std::array<py::object, 4>> numpy_types;
+  const auto& [scalar, integer, floating, duration] =
+      numpy_types
+          .call_once_and_store_result([] {
+            const py::module_ numpy = py::module_::import("numpy");
+            return std::array<py::object, 4>{numpy.attr("generic"), numpy.attr("integer"), numpy.attr("floating"),
+                                             numpy.attr("timedelta64")};
+          })
+          .get_stored();
+  auto isa = [item](const py::object& type) {
+    const int answer = PyObject_IsInstance(item, type.ptr());
+    if (answer < 0) PyErr_Clear();  // an __instancecheck__ that raised: not of the type
+    return answer == 1;
+  };
+  // np.timedelta64 is one of numpy's integers, yet a time.
+  return isa(scalar) && (isa(duration) || !(isa(integer) || isa(floating))) ? value : py::handle();
 }
 
 /// "Class.method", "Class" for constructors, or the function's name.

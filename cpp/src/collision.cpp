@@ -279,8 +279,8 @@ std::string describeCollision(const CollisionModel& model, const Eigen::VectorXd
   const std::string other =
       deepest->object >= 0 ? "'" + model.objects()[deepest->object].id + "'" : links[deepest->other_link].name;
   char depth[32];
-  const double millimetres = -1e3 * deepest->distance;
-  std::snprintf(depth, sizeof depth, millimetres >= 0.1 ? "%.1f" : "%.1g", millimetres);  // not 0.0 for 1 um
+  const double millimetres = std::max(0.0, -1e3 * deepest->distance);                     // a touching pair: 0, not -0
+  std::snprintf(depth, sizeof depth, millimetres >= 0.1 ? "%.1f" : "%.3f", millimetres);  // 1 um: not 0.0
   return links[deepest->link].name + " and " + other + " overlap by " + depth + " mm";
 }
 

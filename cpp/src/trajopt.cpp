@@ -520,16 +520,14 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     trust = std::max(trust, 0.1 * options.trust_region);  // as after a penalty increase: new rows to meet
   }
 
+  result.trajectory = q;
+  result.cost = trajectoryCost(q);
   if (stopped) {
-    result.trajectory = q;
-    result.cost = trajectoryCost(q);
     result.message = "interrupted";
     result.solve_time = elapsed();
     return result;
   }
   // Measure the result: violations over the final samples (every pair), goal errors, dense check.
-  result.trajectory = q;
-  result.cost = trajectoryCost(q);
   result.collision_violation = violationAtQ().collision_max;
   const Eigen::MatrixXd full = fullTrajectory(q);
   for (int k = 0; k < waypoints; ++k) {

@@ -125,7 +125,7 @@ def real_vector(value, length: int, source: str, field: str) -> np.ndarray:
     except (TypeError, ValueError):  # ragged
         raise invalid(source, field, f"expected {length} numbers, got {brief(value)}") from None
     # numpy reads a bool among numbers as 0 or 1: the values themselves say whether one is there.
-    has_bool = vector.ndim == 1 and any(isinstance(v, (bool, np.bool_)) for v in np.asarray(value, dtype=object))
+    has_bool = vector.ndim == 1 and any(np.asarray(v).dtype.kind == "b" for v in np.asarray(value, dtype=object))
     if vector.dtype.kind not in "iuf" or vector.shape != (length,) or has_bool:
         raise invalid(source, field, f"expected {length} real numbers, got {brief(value)}")
     vector = vector.astype(float)

@@ -220,9 +220,10 @@ class _DefaultsFormatter(argparse.HelpFormatter):
     def _get_help_string(self, action):
         text = action.help or ""
         default = action.default
-        if default is None or default is False or default == [] or default == argparse.SUPPRESS or "%(default)" in text:
+        unnamed = default is None or default is False or default is argparse.SUPPRESS
+        if unnamed or (isinstance(default, list) and not default) or "%(default)" in text:
             return text
-        shown = " ".join(default) if isinstance(default, list) else "%(default)s"
+        shown = " ".join(map(str, default)) if isinstance(default, list) else "%(default)s"
         return f"{text} (default: {shown})" if text else f"default: {shown}"
 
 

@@ -928,7 +928,7 @@ def _best_or_failure(query: _Query, best):
 def _run_counts(runs) -> dict:
     """The result's `trajopt_runs` (outer runs and refinements that optimised) and `rejected_grasps`
     (grasps rejected before optimising: those drawn again, and an iteration's last draw)."""
-    rejected = sum(r["kind"] == "rejected" or r["status"] in REJECTED_GRASP for r in runs)
+    rejected = sum(r["kind"] == "rejected" or (r["kind"] == "outer" and r["status"] in REJECTED_GRASP) for r in runs)
     optimised = sum(r["kind"] in ("outer", "refinement") and r["status"] not in REJECTED_GRASP for r in runs)
     return {"trajopt_runs": optimised, "rejected_grasps": rejected}
 

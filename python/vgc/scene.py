@@ -203,11 +203,12 @@ class Scene:
 
     def snapshot(self) -> "Scene":
         """This scene as it is now, checked again (a field set after construction is checked here):
-        a copy that later changes to this scene leave alone. Its robot, objects and collision model
-        are shared, since none of them can change."""
+        a copy that later changes to this scene leave alone. Its robot and objects are shared, since
+        neither can change, and so is its collision model if it has built one."""
         copied = copy.copy(self)
-        copied._check()
-        copied.objects, copied.fixed_grasp = list(self.objects), copy.deepcopy(copied.fixed_grasp)
+        if isinstance(copied.objects, list):  # the list this scene holds, not the one checked
+            copied.objects = list(copied.objects)
+        copied._check()  # new start, base pose and fixed grasp
         return copied
 
     def object(self, object_id: str) -> SceneObject:

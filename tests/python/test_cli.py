@@ -146,7 +146,8 @@ def test_ctrl_c_stops_a_long_trajopt_solve_before_its_next_subproblem(shared):
     2-core VM, each QP well under a second) ends `vgc solve` within about one QP, not at the end."""
     folder = shared / "mbm" / "fetch" / "cage_fetch"
     problem = ["--scene", str(folder / "scene0002.yaml"), "--request", str(folder / "request0002.yaml")]
-    assert interrupt_solve([*problem, "--solver", "trajopt", "--waypoints", "1000", "--time-limit", "120"]) < 3.0
+    arguments = [*problem, "--solver", "trajopt", "--waypoints", "1000", "--time-limit", "120"]
+    assert interrupt_solve(arguments, after=2.0) < 3.0  # 2 s: past the imports, early in the SQP
 
 
 @pytest.mark.parametrize(

@@ -1198,7 +1198,7 @@ def test_a_result_keeps_the_scene_as_planned():
     result = vgc.plan(scene, method="vg_single", seed=0)
     before = result.to_json()
     scene.objects.append(dataclasses.replace(scene.objects[0], id="added"))
-    scene.start = scene.start + 0.1
+    scene.start += 0.1  # in place: a shallow copy of the scene would see it
     scene.name = "renamed"
     assert result.to_json() == before
     assert np.array_equal(result.trajectory[0], result.scene.start[scene.robot.group(scene.group)])

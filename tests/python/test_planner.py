@@ -14,7 +14,16 @@ from reference import mesh_penetrations, reference_fk
 from test_recording import read
 from vgc import _core
 from vgc.grasps import GraspOptions, GraspSampler, scene_gripper
-from vgc.planner import METHODS, REJECTED_GRASP, PlannerOptions, _PriorityPool, collision_free_ik, plan, planner_options
+from vgc.planner import (
+    METHODS,
+    REJECTED_GRASP,
+    PlannerOptions,
+    _PriorityPool,
+    _run_counts,
+    collision_free_ik,
+    plan,
+    planner_options,
+)
 from vgc.recording import Recording
 from vgc.robot import FETCH_DIR
 from vgc.scene import SceneObject
@@ -138,6 +147,22 @@ def assert_refinement_ways(refinements, refine_both):
         else:
             assert set(runs) == {chosen}, f"iteration {iteration}: refined only the chosen way"
     return chosen
+
+
+def test_run_counts_tell_runs_that_optimised_from_grasps_rejected_before():
+    def record(kind, status):
+        return {"kind": kind, "status": status}
+
+    records = [
+        record("rejected", "invalid_goal"),  # drawn again
+        record("outer", "unreachable_goal"),  # an iteration's last draw, rejected too
+        record("outer", "converged"),
+        record("outer", "max_iterations"),
+        record("refinement", "converged"),
+        record("refinement", "invalid_goal"),  # a refinement's goal clashes at mu_max: no grasp drawn
+        record("rrt_connect", "Exact solution"),
+    ]
+    assert _run_counts(records) == {"trajopt_runs": 3, "rejected_grasps": 2}
 
 
 @pytest.mark.parametrize("name", SCENES)

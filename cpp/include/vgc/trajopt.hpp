@@ -105,7 +105,7 @@ std::string poseGoalClash(const CollisionModel& model, const Eigen::VectorXd& st
 ///
 /// `interrupted`, if given, is polled on the calling thread before each convex subproblem (for a
 /// signal, as Ctrl-C); once it returns true the call stops, a failure with status "interrupted"
-/// and its last iterate, unchecked.
+/// and its last iterate, unchecked. What it throws leaves the call.
 TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
                            const TrajOptGoal& goal, const Eigen::MatrixXd& initial_trajectory, double tolerance,
                            int waypoints, const TrajOptOptions& options = {},
