@@ -497,7 +497,7 @@ def plan(
     """
     if not isinstance(scene, Scene):
         raise invalid("plan", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
-    scene = scene.snapshot()  # a thread that edits the scene meanwhile changes neither plan nor answer
+    scene = scene.snapshot()  # edited meanwhile or later, the caller's scene changes neither plan nor result
     if recording is not None:
         from .recording import Recording  # rerun loads only when a recording is asked for
 
@@ -601,9 +601,9 @@ def _draws(
     """One outer iteration: TrajOpt from `start_group` to a random grasp (from an RRT-Connect path
     to it where `rrt`, else from the straight line), all drawn from the iteration's own generator. A
     grasp TrajOpt rejects before optimising is drawn again, up to grasp_draws draws, so an iteration
-    mostly ends in a run that optimised. None where it starts after `deadline`: an iteration limit beyond
-    what the budget allows costs nothing. Pure: the caller logs and records what it returns, in
-    order."""
+    mostly ends in a run that optimised. None where it starts after `deadline`: an iteration limit
+    beyond what the budget allows costs nothing. Pure: the caller logs and records what it returns,
+    in order."""
     if deadline - time.time() <= 0:
         return None
     rng = query.iteration_rng(iteration)

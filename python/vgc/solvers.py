@@ -35,10 +35,6 @@ class PlanResult:
     message: str = ""
     details: dict = field(default_factory=dict)
 
-    def __post_init__(self):
-        """The scene as planned: one changed later leaves the result as it was."""
-        self.scene = self.scene.snapshot()
-
     @property
     def joint_names(self) -> list[str]:
         """The columns of `trajectory`: the scene's planning-group joints."""
@@ -124,7 +120,7 @@ def solve(
         raise invalid("solve", "waypoints", "must be an integer of at least 3")
     if not isinstance(scene, Scene):
         raise invalid("solve", "scene", f"expected a vgc Scene (vgc.load_scene), got {type(scene).__name__}")
-    scene = scene.snapshot()
+    scene = scene.snapshot()  # the result's scene: one changed later leaves it as planned
     for name, value in (("time_limit", time_limit), ("tolerance", tolerance)):
         if not is_number(value) or not 0 < value <= 1e6:
             raise invalid("solve", name, f"must be a positive number (at most 1e6), got {value!r}")
