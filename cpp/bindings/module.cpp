@@ -284,6 +284,7 @@ PYBIND11_MODULE(_core, core) {
       .def_readwrite("object_safety_distance", &TrajOptOptions::object_safety_distance)
       .def_readwrite("activation_margin", &TrajOptOptions::activation_margin)
       .def_readwrite("interpolation_steps", &TrajOptOptions::interpolation_steps)
+      .def_readwrite("densify_straddles", &TrajOptOptions::densify_straddles)
       .def_readwrite("position_tolerance", &TrajOptOptions::position_tolerance)
       .def_readwrite("orientation_tolerance", &TrajOptOptions::orientation_tolerance)
       .def_readwrite("penalty", &TrajOptOptions::penalty)

@@ -386,6 +386,15 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     }
   }
   std::vector<int> steps(waypoints - 1, options.interpolation_steps);
+  // Twice the samples (and one) inside each of `segments`, up to kMaxSegmentSamples; false when none grew.
+  auto densify = [&](const std::vector<int>& segments) {
+    bool grown = false;
+    for (int k : segments) {
+      grown |= steps[k] < kMaxSegmentSamples;
+      steps[k] = std::min(2 * steps[k] + 1, kMaxSegmentSamples);
+    }
+    return grown;
+  };
   auto fullTrajectory = [&](const Eigen::MatrixXd& group) {
     Eigen::MatrixXd full = start.transpose().replicate(waypoints, 1);
     for (int j = 0; j < m; ++j) full.col(joints[j]) = group.col(j);
@@ -434,8 +443,12 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
           break;
         }
         ++result.iterations;
-        const Linearisation linearisation = at_q ? std::move(*at_q) : detail::linearise(problem, samples, q);
+        Linearisation linearisation = at_q ? std::move(*at_q) : detail::linearise(problem, samples, q);
         at_q.reset();
+        if (options.densify_straddles && densify(detail::straddledSegments(samples, linearisation))) {
+          samples = makeSamples(waypoints, steps);
+          linearisation = detail::linearise(problem, samples, q);
+        }
         const Violation current = detail::violation(linearisation);
         const double merit = detail::merit(problem, q, current, penalty);
         if (options.print_level > 0) {
@@ -503,18 +516,16 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
     // Where the penalties left a collision at the samples themselves, denser samples free the
     // trajectory only now and then (5 of 155 such runs of ours on MotionBenchMaker grasp tasks).
     if (only_goal_stuck || (collision_left && !options.refine_after_stall)) break;
-    bool densified = false;
     const Eigen::MatrixXd full = fullTrajectory(q);
+    std::vector<int> failed;
     for (int k = 0; k + 1 < waypoints; ++k) {
-      if (!checkTrajectory(model, full.middleRows(k, 2)).valid) {
-        steps[k] = std::min(2 * steps[k] + 1, kMaxSegmentSamples);
-        densified = true;
-      }
+      if (!checkTrajectory(model, full.middleRows(k, 2)).valid) failed.push_back(k);
     }
-    if (!densified) {
+    if (failed.empty()) {
       segments_certified = true;
       break;
     }
+    densify(failed);
     samples = makeSamples(waypoints, steps);
     at_q.reset();
     trust = std::max(trust, 0.1 * options.trust_region);  // as after a penalty increase: new rows to meet

@@ -120,6 +120,8 @@ struct CollisionRow {
   double value = 0.0;        // required clearance minus signed distance at the linearisation point
   double overlap = 0.0;      // how deep the pair overlaps there (m), 0 where it is apart
   Eigen::VectorXd gradient;  // d signed distance / d group joints
+  int pair = -1;             // the model's primitive pair (SignedDistance::pair)
+  Eigen::Vector3d normal;    // the direction that moves the link away from the other body there
 };
 
 /// Every constraint the penalty covers, linearised at one trajectory.
@@ -164,11 +166,40 @@ inline Linearisation linearise(const Problem& p, const std::vector<Sample>& samp
   for (const auto& sample : samples) {
     for (const auto& entry : p.model.signedDistances(p.configuration(q, sample), p.cutoff(), true)) {
       result.collisions.push_back({sample, p.requiredClearance(entry) - entry.distance, std::max(0.0, -entry.distance),
-                                   p.groupGradient(entry.gradient)});
+                                   p.groupGradient(entry.gradient), entry.pair, entry.normal});
     }
   }
   result.goal = goalRows(p, q, true);
   return result;
+}
+
+/// The segments (k: from waypoint k to k + 1) where a pair is apart at two consecutive samples but on
+/// opposite sides of the other body (normals more than 120 degrees apart): the link passes through
+/// it between them, though each sample's row is met, as a forearm on both sides of a shelf board.
+inline std::vector<int> straddledSegments(const std::vector<Sample>& samples, const Linearisation& linearisation) {
+  std::vector<double> times;  // of the samples along the trajectory: waypoint a + t
+  for (const auto& sample : samples) times.push_back(sample.a + sample.t);
+  std::sort(times.begin(), times.end());
+  auto place = [&](const Sample& sample) {
+    return std::lower_bound(times.begin(), times.end(), sample.a + sample.t) - times.begin();
+  };
+  std::map<int, std::vector<std::pair<std::ptrdiff_t, const CollisionRow*>>> by_pair;
+  for (const auto& row : linearisation.collisions) {
+    if (row.overlap == 0.0) by_pair[row.pair].push_back({place(row.sample), &row});
+  }
+  std::vector<int> segments;
+  for (auto& [pair, rows] : by_pair) {
+    std::sort(rows.begin(), rows.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
+      const bool consecutive = rows[i + 1].first == rows[i].first + 1;
+      if (consecutive && rows[i].second->normal.dot(rows[i + 1].second->normal) < -0.5) {
+        segments.push_back(static_cast<int>(std::floor(times[rows[i].first])));
+      }
+    }
+  }
+  std::sort(segments.begin(), segments.end());
+  segments.erase(std::unique(segments.begin(), segments.end()), segments.end());
+  return segments;
 }
 
 /// How far a trajectory is from feasible: sums (for the merit) and maxima (for the tolerance), and

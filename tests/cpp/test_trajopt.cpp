@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "../../cpp/src/trajopt_sqp.hpp"
 #include "support.hpp"
 #include "vgc/errors.hpp"
@@ -184,6 +186,72 @@ TEST(TrajOptSqp, SubproblemIsTheLinearisedPenaltyModel) {
     qp->eval_grad_f(nx, minus.data(), true, grad_minus.data());
     for (Ipopt::Index r = 0; r < nx; ++r) EXPECT_NEAR(hessian(r, i), (grad_plus[r] - grad_minus[r]) / (2 * h), 1e-6);
   }
+}
+
+namespace {
+
+/// A 2 cm board level with the gripper, and torso heights that put the whole robot 5 mm clear of it
+/// just above and just below: lifting the torso from one to the other takes the gripper through it.
+struct ThinBoard {
+  std::shared_ptr<const RobotModel> robot = test::fetch();
+  std::vector<int> joints = robot->group("arm_with_torso");
+  int torso = robot->jointIndex("torso_lift_joint");
+  Eigen::VectorXd middle = robot->namedConfiguration("ready");
+  std::optional<CollisionModel> model;
+  double above = 0.0, below = 0.0;  // torso heights
+
+  ThinBoard() {
+    middle[torso] = 0.2;
+    WorldObject board{"board", Shape::box(0.2, 0.2, 0.02), Eigen::Isometry3d::Identity()};
+    board.pose.translation() = linkPose(*robot, middle, robot->linkIndex("gripper_link")).translation();
+    model.emplace(robot, std::vector<WorldObject>{board});
+    auto clearance = [&](double torso_height) { return model->minimumDistance(at(torso_height), 1.0); };
+    for (above = middle[torso]; clearance(above) < 0.005 && above < 0.38;) above += 0.001;
+    for (below = middle[torso]; clearance(below) < 0.005 && below > 0.0;) below -= 0.001;
+  }
+  Eigen::VectorXd at(double torso_height) const {
+    Eigen::VectorXd q = middle;
+    q[torso] = torso_height;
+    return q;
+  }
+  /// Waypoints (group order) at these torso heights.
+  Eigen::MatrixXd trajectory(const std::vector<double>& heights) const {
+    Eigen::MatrixXd q(heights.size(), joints.size());
+    for (std::size_t k = 0; k < heights.size(); ++k) {
+      for (std::size_t j = 0; j < joints.size(); ++j) q(k, j) = at(heights[k])[joints[j]];
+    }
+    return q;
+  }
+  std::vector<int> straddled(const Eigen::MatrixXd& q, const std::vector<detail::Sample>& samples) const {
+    const TrajOptOptions options;
+    const TrajOptGoal goal = TrajOptGoal::jointGoal(q.bottomRows(1).transpose());
+    const int n = static_cast<int>(q.rows()), m = static_cast<int>(joints.size());
+    const detail::Problem problem{
+        *model, joints, at(q(0, 0)), goal, options, n, m, detail::costMatrix(n, options.weights), {}};
+    return detail::straddledSegments(samples, detail::linearise(problem, samples, q));
+  }
+};
+
+}  // namespace
+
+TEST(TrajOptSqp, AStraddleIsWhereALinkPassesThroughABodyBetweenTwoSamples) {
+  const ThinBoard board;
+  ASSERT_LT(board.above, 0.38);
+  ASSERT_GT(board.below, 0.0);
+  ASSERT_GT(board.above - board.below, 0.02);  // the gripper is thicker than the board
+  const std::vector<detail::Sample> at_waypoints = {{1, 1, 0.0}, {2, 2, 0.0}, {3, 3, 0.0}};
+  // Waypoints 1 and 2 are both 5 mm clear, on either side: only the segment between them crosses.
+  const Eigen::MatrixXd crossing = board.trajectory({board.above + 0.05, board.above, board.below, board.below - 0.01});
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(checkTrajectory(*board.model, crossing.middleRows(k, 2)).valid, k != 1) << "segment " << k;
+  }
+  EXPECT_EQ(board.straddled(crossing, at_waypoints), std::vector<int>{1});
+  // On one side throughout, nothing is straddled.
+  const Eigen::MatrixXd above = board.trajectory({board.above + 0.05, board.above, board.above + 0.01, board.above});
+  EXPECT_TRUE(board.straddled(above, at_waypoints).empty());
+  // A sample inside the board between them sees the crossing itself: its row overlaps.
+  const std::vector<detail::Sample> with_middle = {{1, 1, 0.0}, {2, 2, 0.0}, {3, 3, 0.0}, {1, 2, 0.5}};
+  EXPECT_TRUE(board.straddled(crossing, with_middle).empty());
 }
 
 TEST(TrajOpt, FreeSpaceJointGoalGivesTheStraightLine) {

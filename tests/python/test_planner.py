@@ -544,12 +544,12 @@ def test_a_window_restarted_by_the_fallback_gives_the_serial_answer():
     again from an RRT-Connect path, as it does when the iterations run one after the other."""
     scene = vgc.load_scene("box_shelf")
     options = {"rrt_fallback": 1, "max_iterations": 3}
-    serial = plan(scene, method="ours", seed=52, options=planner_options(**options))
+    serial = plan(scene, method="ours", seed=47, options=planner_options(**options))
     outer = [r for r in serial.details["iterations"] if r["kind"] == "outer"]
     assert [r["s_thres"] for r in outer[1:]] == [2, 2] and outer[1]["horizon"] == outer[2]["horizon"]
     assert not outer[1]["success"] and outer[1]["initial"] == "straight"
     assert outer[2]["initial"] == "rrt_connect"
-    parallel = plan(scene, method="ours", seed=52, options=planner_options(**options, workers=2))
+    parallel = plan(scene, method="ours", seed=47, options=planner_options(**options, workers=2))
     assert np.array_equal(np.asarray(serial.trajectory), np.asarray(parallel.trajectory))
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
     assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
