@@ -448,6 +448,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
         if (options.densify_straddles && densify(detail::straddledSegments(samples, linearisation))) {
           samples = makeSamples(waypoints, steps);
           linearisation = detail::linearise(problem, samples, q);
+          previous_remaining = INFINITY;  // the stall test compares violations over the same samples
         }
         const Violation current = detail::violation(linearisation);
         const double merit = detail::merit(problem, q, current, penalty);

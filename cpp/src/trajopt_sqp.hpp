@@ -121,7 +121,7 @@ struct CollisionRow {
   double overlap = 0.0;      // how deep the pair overlaps there (m), 0 where it is apart
   Eigen::VectorXd gradient;  // d signed distance / d group joints
   int pair = -1;             // the model's primitive pair (SignedDistance::pair)
-  Eigen::Vector3d normal;    // the direction that moves the link away from the other body there
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // moves the link away from the other body there
 };
 
 /// Every constraint the penalty covers, linearised at one trajectory.

@@ -190,7 +190,7 @@ TEST(TrajOptSqp, SubproblemIsTheLinearisedPenaltyModel) {
 
 namespace {
 
-/// A 2 cm board level with the gripper, and torso heights that put the whole robot 5 mm clear of it
+/// A 2 cm board level with the gripper, and the torso heights that put the whole robot 5 mm from it
 /// just above and just below: lifting the torso from one to the other takes the gripper through it.
 struct ThinBoard {
   std::shared_ptr<const RobotModel> robot = test::fetch();
@@ -222,13 +222,16 @@ struct ThinBoard {
     }
     return q;
   }
-  std::vector<int> straddled(const Eigen::MatrixXd& q, const std::vector<detail::Sample>& samples) const {
+  detail::Linearisation linearise(const Eigen::MatrixXd& q, const std::vector<detail::Sample>& samples) const {
     const TrajOptOptions options;
     const TrajOptGoal goal = TrajOptGoal::jointGoal(q.bottomRows(1).transpose());
     const int n = static_cast<int>(q.rows()), m = static_cast<int>(joints.size());
     const detail::Problem problem{
         *model, joints, at(q(0, 0)), goal, options, n, m, detail::costMatrix(n, options.weights), {}};
-    return detail::straddledSegments(samples, detail::linearise(problem, samples, q));
+    return detail::linearise(problem, samples, q);
+  }
+  std::vector<int> straddled(const Eigen::MatrixXd& q, const std::vector<detail::Sample>& samples) const {
+    return detail::straddledSegments(samples, linearise(q, samples));
   }
 };
 
@@ -240,7 +243,7 @@ TEST(TrajOptSqp, AStraddleIsWhereALinkPassesThroughABodyBetweenTwoSamples) {
   ASSERT_GT(board.below, 0.0);
   ASSERT_GT(board.above - board.below, 0.02);  // the gripper is thicker than the board
   const std::vector<detail::Sample> at_waypoints = {{1, 1, 0.0}, {2, 2, 0.0}, {3, 3, 0.0}};
-  // Waypoints 1 and 2 are both 5 mm clear, on either side: only the segment between them crosses.
+  // Waypoints 1 and 2 are both 5 mm from the board, on either side: only the segment between them crosses.
   const Eigen::MatrixXd crossing = board.trajectory({board.above + 0.05, board.above, board.below, board.below - 0.01});
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(checkTrajectory(*board.model, crossing.middleRows(k, 2)).valid, k != 1) << "segment " << k;
@@ -249,9 +252,35 @@ TEST(TrajOptSqp, AStraddleIsWhereALinkPassesThroughABodyBetweenTwoSamples) {
   // On one side throughout, nothing is straddled.
   const Eigen::MatrixXd above = board.trajectory({board.above + 0.05, board.above, board.above + 0.01, board.above});
   EXPECT_TRUE(board.straddled(above, at_waypoints).empty());
-  // A sample inside the board between them sees the crossing itself: its row overlaps.
+  // A sample inside the board between them sees the crossing itself: its rows overlap.
   const std::vector<detail::Sample> with_middle = {{1, 1, 0.0}, {2, 2, 0.0}, {3, 3, 0.0}, {1, 2, 0.5}};
-  EXPECT_TRUE(board.straddled(crossing, with_middle).empty());
+  const detail::Linearisation linearisation = board.linearise(crossing, with_middle);
+  EXPECT_TRUE(std::any_of(linearisation.collisions.begin(), linearisation.collisions.end(),
+                          [](const auto& row) { return row.sample.t == 0.5 && row.overlap > 0.0; }));
+  EXPECT_TRUE(detail::straddledSegments(with_middle, linearisation).empty());
+}
+
+TEST(TrajOpt, ALinkStraddlingABoardBetweenWaypointsIsFreed) {
+  // From above the board to below it, with no samples between waypoints: each waypoint of the
+  // straight line that the SQP pushes out of the board leaves the gripper on one side or the
+  // other, and only samples between them can see it pass through.
+  const ThinBoard board;
+  TrajOptOptions options;
+  options.interpolation_steps = 0;
+  const Eigen::MatrixXd ends = board.trajectory({board.above + 0.02, board.below - 0.02});
+  for (const bool densify : {false, true}) {
+    options.densify_straddles = densify;
+    const TrajOptResult result = solveTrajOpt(*board.model, board.joints, board.at(board.above + 0.02),
+                                              TrajOptGoal::jointGoal(ends.row(1).transpose()), {}, 0.01, 6, options);
+    if (!densify) {
+      EXPECT_FALSE(result.success) << "the problem no longer needs the straddle test";
+      continue;
+    }
+    ASSERT_TRUE(result.success) << result.status << ": " << result.message;
+    Eigen::MatrixXd full = board.at(0.0).transpose().replicate(result.trajectory.rows(), 1);
+    for (std::size_t j = 0; j < board.joints.size(); ++j) full.col(board.joints[j]) = result.trajectory.col(j);
+    EXPECT_TRUE(checkTrajectory(*board.model, full).valid);
+  }
 }
 
 TEST(TrajOpt, FreeSpaceJointGoalGivesTheStraightLine) {

@@ -64,7 +64,7 @@ struct TrajOptOptions {
   int max_iterations = 100;        ///< SQP iterations (convexifications) over the whole call.
   int max_refinements = 3;         ///< Rounds with denser collision samples where the dense check fails.
   bool refine_after_stall = true;  ///< Denser samples also where the penalties left a collision at the samples.
-  bool densify_straddles = true;   ///< Denser samples at once in a segment where a pair is apart on opposite sides.
+  bool densify_straddles = true;   ///< Denser samples at once where a pair is on opposite sides at consecutive ones.
   double time_limit = 10.0;        ///< Wall-clock budget of the whole call (s).
   int print_level = 0;             ///< 0 silent; 1 one line per SQP step (stderr); more: Ipopt's level + 1.
 };
