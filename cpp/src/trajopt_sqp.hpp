@@ -175,7 +175,7 @@ inline Linearisation linearise(const Problem& p, const std::vector<Sample>& samp
 
 /// The segments (k: from waypoint k to k + 1) where a pair is apart at two consecutive samples but on
 /// opposite sides of the other body (normals more than 120 degrees apart): the link passes through
-/// it between them, though each sample's row is met, as a forearm on both sides of a shelf board.
+/// it between them, unseen by either sample's row, as a forearm on both sides of a shelf board.
 inline std::vector<int> straddledSegments(const std::vector<Sample>& samples, const Linearisation& linearisation) {
   std::vector<double> times;  // of the samples along the trajectory: waypoint a + t
   for (const auto& sample : samples) times.push_back(sample.a + sample.t);

@@ -277,7 +277,7 @@ TEST(TrajOpt, ALinkStraddlingABoardBetweenWaypointsIsFreed) {
       continue;
     }
     ASSERT_TRUE(result.success) << result.status << ": " << result.message;
-    Eigen::MatrixXd full = board.at(0.0).transpose().replicate(result.trajectory.rows(), 1);
+    Eigen::MatrixXd full = board.middle.transpose().replicate(result.trajectory.rows(), 1);
     for (std::size_t j = 0; j < board.joints.size(); ++j) full.col(board.joints[j]) = result.trajectory.col(j);
     EXPECT_TRUE(checkTrajectory(*board.model, full).valid);
   }
