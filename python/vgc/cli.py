@@ -271,7 +271,10 @@ def parser() -> argparse.ArgumentParser:
     plan_command.add_argument("--seed", type=int, default=0, help="every random choice follows from it")
     plan_command.add_argument("--time-limit", type=float, default=PlannerOptions.time_limit, help="seconds")
     plan_command.add_argument(
-        "--batch", type=int, default=1, help="at least this many grasps per commitment check (1: the paper's loop)"
+        "--batch",
+        type=int,
+        default=PlannerOptions.batch,
+        help="at least this many grasps per commitment check (1: the paper's loop)",
     )
     plan_command.add_argument(
         "--workers",

@@ -83,22 +83,34 @@ def test_the_mesh_check_sees_a_collision(shared, ours):
     assert any("head_pan_link's sphere inside pebble" in line for line in mesh_penetrations(shared / "fetch", record))
 
 
+def assert_commits_when_due(outer, batch):
+    """Each commitment (s_thres grows by one) comes once s has reached s_thres: in the paper's loop
+    (batch 1) right after that run, with batch B within the B - 1 runs that complete its window."""
+    waited = 0  # runs since s reached s_thres without a commitment
+    for before, after in zip(outer, outer[1:], strict=False):
+        assert after["s_thres"] - before["s_thres"] in (0, 1)
+        if after["s_thres"] != before["s_thres"]:
+            assert before["s"] >= before["s_thres"]
+            waited = 0
+        elif before["s"] >= before["s_thres"]:
+            waited += 1
+            assert waited < batch, (before["iteration"], batch)
+
+
 @pytest.mark.parametrize("name", SCENES)
 def test_commitment_follows_the_papers_schedule(ours, name):
     """Table I: mu starts at 100 mu_max and tightens to mu_max; s_thres starts at 1 and grows by one
-    per commitment; committed plus horizon waypoints always make N0; refinement only at mu_max;
-    the answer is the cheapest successful refinement."""
+    per commitment, once s reaches it; committed plus horizon waypoints always make N0; refinement
+    only at mu_max; the answer is the cheapest successful refinement."""
     result = ours[name]
     options = PlannerOptions()
     outer = [r for r in result.details["iterations"] if r["kind"] == "outer"]
     refinements = [r for r in result.details["iterations"] if r["kind"] == "refinement"]
     assert outer[0]["mu"] == pytest.approx(options.mu0_factor * options.mu_max)
     assert outer[0]["s_thres"] == 1 and outer[0]["committed"] == 0 and outer[0]["horizon"] == options.waypoints
+    assert_commits_when_due(outer, options.batch)
     for before, after in zip(outer, outer[1:], strict=False):
         assert after["mu"] <= before["mu"] and after["mu"] >= options.mu_max * (1 - 1e-12)
-        assert after["s_thres"] - before["s_thres"] in (0, 1)
-        committed = after["s_thres"] != before["s_thres"]
-        assert committed == (before["success"] and before["s"] == before["s_thres"])
         assert after["committed"] >= before["committed"]
     for run in outer:
         assert run["committed"] + run["horizon"] == options.waypoints
@@ -680,6 +692,7 @@ def test_worker_threads_give_the_serial_answer(batch):
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in serial.details["iterations"]]
     assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"} for r in parallel.details["iterations"]]
     assert sum(r["kind"] == "refinement" for r in strip) >= 2
+    assert_commits_when_due([r for r in strip if r["kind"] == "outer"], batch)
     if batch == 1:  # each iteration's runs, its refinements included, in their place
         iterations = [r["iteration"] for r in strip]
         assert iterations == sorted(iterations)
