@@ -38,6 +38,17 @@ def _output_file(path: str | None, flag: str) -> Path | None:
     return target
 
 
+def _keep_inputs(outputs: dict, inputs: dict) -> None:
+    """Refuses an output file (flag -> Path or None) that is one of the input files (flag -> path or
+    None): writing it would destroy that input."""
+    for flag, output in outputs.items():
+        if output is None or not output.exists():
+            continue
+        for input_flag, path in inputs.items():
+            if path and Path(path).exists() and os.path.samefile(output, path):
+                raise invalid(flag, str(output), f"is the {input_flag} file: give the output a file of its own")
+
+
 def _write(path: Path, text: str, flag: str) -> None:
     try:
         path.write_text(text)
@@ -80,6 +91,7 @@ def _scene_info(args) -> int:
 
 def _solve(args) -> int:
     out = _output_file(args.out, "--out")
+    _keep_inputs({"--out": out}, {"--scene": args.scene, "--request": args.request})
     scene = load_scene(args.scene, args.request)
     request = load_request(args.request, scene.robot)
     if request.goal is None:
@@ -107,6 +119,7 @@ def _plan(args) -> int:
     out, record_path = _output_file(args.out, "--out"), _output_file(args.record, "--record")
     if out is not None and record_path is not None and out.resolve() == record_path.resolve():
         raise invalid("--record", args.record, "is the --out file too: give each its own")
+    _keep_inputs({"--out": out, "--record": record_path}, {"--scene": args.scene, "--request": args.request})
     scene = load_scene(args.scene, args.request)
     workers = args.workers or min(os.cpu_count() or 1, 64)
     overrides = _option_values(args.option, "plan")
@@ -129,8 +142,8 @@ def _plan(args) -> int:
     finally:
         if recording is not None:
             recording.close()
-            if bad_input:  # no recording, as no result file
-                record_path.unlink(missing_ok=True)
+            if bad_input and record_path.is_file():  # no recording, as no result file (a device stays)
+                record_path.unlink()
     record = result.to_json()
     if out:
         _write(out, json.dumps(record, indent=2), "--out")

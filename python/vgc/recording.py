@@ -11,6 +11,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from . import _core
+from .errors import invalid
 
 OBJECT_COLOUR = (160, 160, 160)
 TARGET_COLOUR = (255, 140, 0)
@@ -90,7 +91,11 @@ class Recording:
         self._rec = rr.RecordingStream("vgc")
         # Wall-clock log_time would be a third timeline on which the motion robot has no pose.
         self._rec.set_log_time_enabled(False)
-        self._rec.save(path, default_blueprint=BLUEPRINT)
+        try:
+            self._rec.save(path, default_blueprint=BLUEPRINT)
+        except RuntimeError as error:  # rerun's file sink: a full disk, a device that takes no data
+            raise invalid("Recording", "path", f"cannot write {path} ({error})") from None
+        self._path = path
         self._rec.send_recording_name(scene.name)
         self._rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for obj in scene.objects:
@@ -161,8 +166,12 @@ class Recording:
 
     def close(self) -> None:
         """Flush and close the file."""
-        self._rec.flush()
-        self._rec.disconnect()
+        try:
+            self._rec.flush()
+        except RuntimeError as error:
+            raise invalid("Recording", "path", f"cannot write {self._path} ({error})") from None
+        finally:
+            self._rec.disconnect()
 
     def __enter__(self):
         return self

@@ -1,11 +1,14 @@
 import json
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from vgc.cli import main
+from vgc.scene_io import SCENES_DIR
 
 
 def test_scene_info_json(capsys):
@@ -113,6 +116,32 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"vgc: error: {flag}: "), err
     assert a_file.read_text() == "" and list(tmp_path.iterdir()) == [a_file]
+
+
+def test_no_output_overwrites_an_input(tmp_path, capsys):
+    scene, request = tmp_path / "scene.yaml", tmp_path / "request.yaml"
+    shutil.copy(SCENES_DIR / "cylinder_2.yaml", scene)
+    request.write_text("start_state: {}\n")
+    commands = [
+        (["plan", "--scene", str(scene), "--out", str(scene)], "--out", "--scene"),
+        (["plan", "--scene", str(scene), "--record", str(scene)], "--record", "--scene"),
+        (["plan", "--scene", str(scene), "--request", str(request), "--out", str(request)], "--out", "--request"),
+        (["solve", "--scene", str(scene), "--request", str(request), "--out", str(request)], "--out", "--request"),
+    ]
+    texts = {path: path.read_bytes() for path in (scene, request)}
+    for command, flag, input_flag in commands:
+        assert main(command) == 2, command
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"vgc: error: {flag}: ") and f"the {input_flag} file" in err[0], err
+    assert {path: path.read_bytes() for path in (scene, request)} == texts
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+def test_a_recording_that_cannot_be_written_is_an_error(capsys):
+    assert main(["plan", "--scene", "cylinder_2", "--record", "/dev/full", "--option", "max_iterations=1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("vgc: error: ") and "cannot write /dev/full" in err[0], err
+    assert Path("/dev/full").exists()
 
 
 def interrupt_solve(arguments: list[str], after: float = 4.0) -> float:
