@@ -109,6 +109,32 @@ void checkOptions(const RrtConnectOptions& options) {
   }
 }
 
+/// The answer where every joint of the group is held to one value (its limits are equal): nothing
+/// to search (OMPL's spaces need room), only whether that configuration is valid and a goal.
+RrtConnectResult stationary(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
+                            const std::vector<Eigen::VectorXd>& goals, const RrtConnectOptions& options) {
+  const RobotModel& robot = model.robot();
+  RrtConnectResult result;
+  if (!robot.withinLimits(start) || model.inCollision(start)) {
+    result.status = "invalid_start";
+    return result;
+  }
+  const Eigen::VectorXd here = start(joints);
+  for (std::size_t g = 0; g < goals.size() && result.goal_index < 0; ++g) {
+    if (goals[g] == here) result.goal_index = static_cast<int>(g);
+  }
+  if (result.goal_index < 0) {  // a goal elsewhere lies beyond a limit (the bounds hold every other)
+    result.status = "invalid_goal";
+    return result;
+  }
+  result.path = here.transpose().replicate(2, 1);
+  result.trajectory = here.transpose().replicate(options.waypoints, 1);
+  result.success = checkTrajectory(model, start.transpose().replicate(options.waypoints, 1)).valid;
+  result.status =
+      result.success ? ob::PlannerStatus(ob::PlannerStatus::EXACT_SOLUTION).asString() : "dense_check_failed";
+  return result;
+}
+
 /// One seeded search: OMPL's SimpleSetup over the group's joint space, its own planner and
 /// generators, so that searches run side by side. `stop(draws)` ends it early (a race lost).
 RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joints, const Eigen::VectorXd& start,
@@ -143,6 +169,7 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     bounds.setHigh(j, upper);
   }
   space->setBounds(bounds);
+  if (space->getMaximumExtent() <= 0.0) return stationary(model, joints, start, goals, options);
   // Each extension of the trees goes one range at a time, with no time check between steps: a range
   // far below the motion-check step would take millions of steps per extension.
   const double check_step = options.resolution * space->getMaximumExtent();

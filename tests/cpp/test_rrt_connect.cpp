@@ -207,6 +207,31 @@ TEST_P(RrtConnectPlanners, AGoalBeyondALimitIsDroppedAndLeavesTheSearchAsItWas) 
 
 INSTANTIATE_TEST_SUITE_P(OmplAndDynamicDomain, RrtConnectPlanners, ::testing::Bool());
 
+TEST_P(RrtConnectPlanners, AGroupHeldToOneConfigurationIsItsOwnAnswer) {
+  // Equal limits hold the slider at x = 0.5: OMPL's spaces need room, so nothing is searched.
+  const auto robot = std::make_shared<const RobotModel>(RobotModel::fromUrdf(R"(
+    <robot name="held"><link name="base"/>
+      <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+      <joint name="x" type="prismatic"><parent link="base"/><child link="ball"/><axis xyz="1 0 0"/>
+        <limit lower="0.5" upper="0.5" effort="1" velocity="1"/></joint></robot>)"));
+  const std::vector<int> joints = robot->group("all");
+  const Eigen::VectorXd start = Eigen::VectorXd::Constant(1, 0.5);
+  const RrtConnectOptions options = this->options();
+  const RrtConnectResult held = planRrtConnect(CollisionModel(robot, {}), joints, start, {start}, options);
+  ASSERT_TRUE(held.success) << held.status;
+  EXPECT_EQ(held.trajectory, Eigen::MatrixXd::Constant(options.waypoints, 1, 0.5));
+  EXPECT_EQ(held.goal_index, 0);
+  EXPECT_EQ(held.cost, 0.0);
+  EXPECT_EQ(
+      planRrtConnect(CollisionModel(robot, {}), joints, start, {Eigen::VectorXd::Constant(1, 0.7)}, options).status,
+      "invalid_goal");
+  WorldObject wall{"wall", Shape::box(0.1, 1.0, 1.0), Eigen::Isometry3d::Identity()};
+  wall.pose.translation().x() = 0.5;
+  const RrtConnectResult blocked = planRrtConnect(CollisionModel(robot, {wall}), joints, start, {start}, options);
+  EXPECT_FALSE(blocked.success);
+  EXPECT_EQ(blocked.status, "invalid_start");
+}
+
 TEST(RrtConnect, OutOfRangeOptionsNameTheField) {
   const auto robot = test::fetch();
   const CollisionModel model(robot, {});
