@@ -525,6 +525,8 @@ RobotModel RobotModel::fromUrdf(const std::string& urdf, const std::string& srdf
 RobotModel RobotModel::fromFiles(const std::string& urdf_path, const std::string& srdf_path) {
   const std::string urdf = readFile(urdf_path, "urdf");
   const std::string srdf = srdf_path.empty() ? std::string() : readFile(srdf_path, "srdf");
+  // An empty text means no SRDF to the reader: a file given empty is a mistake, not "none".
+  if (!srdf_path.empty() && srdf.empty()) throw InvalidInput(srdf_path, "srdf", "the file is empty");
   return RobotModelReader::read(urdf, srdf, urdf_path, srdf_path);
 }
 

@@ -511,6 +511,8 @@ def plan(
     if not fits_type(seed, int) or not 0 <= seed < 2**32:
         raise invalid("plan", "seed", "must be an integer in [0, 2**32)")
     seed = int(seed)
+    if target is not None and not isinstance(target, str):
+        raise invalid("plan", "target", f"expected an object id (str), got {brief(target)}")
     target = scene.target if target is None else target
     if target is None:
         problem = "the scene names no target: pass one (plan's target, vgc plan --target)"

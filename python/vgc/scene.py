@@ -185,10 +185,11 @@ class Scene:
         self.start = real_vector(self.start, self.robot.dof, source, "start")
         if not isinstance(self.objects, list) or not all(isinstance(o, SceneObject) for o in self.objects):
             raise invalid(source, "objects", "expected a list of SceneObject")
-        ids = [o.id for o in self.objects]
-        for i, object_id in enumerate(ids):
-            if object_id in ids[:i]:
-                raise invalid(source, f"objects[{i}].id", f"duplicate object id '{object_id}'")
+        seen = set()
+        for i, obj in enumerate(self.objects):
+            if obj.id in seen:
+                raise invalid(source, f"objects[{i}].id", f"duplicate object id '{obj.id}'")
+            seen.add(obj.id)
         if self.target is not None and not isinstance(self.target, str):
             raise invalid(source, "target", f"expected an object id or None, got {brief(self.target)}")
         if self.fixed_grasp is not None:
@@ -247,7 +248,9 @@ class Scene:
         """Why the configuration `q` (every joint) is invalid: outside the joint limits, or in
         collision (naming the deepest overlapping pair); "" when it is valid."""
         if not self.robot.withinLimits(q, 1e-9):
-            return "outside the joint limits"
+            joints = zip(self.robot.joints, q, strict=True)
+            beyond = [joint.name for joint, v in joints if not joint.lower - 1e-9 <= v <= joint.upper + 1e-9]
+            return f"outside the joint limits ({', '.join(beyond)})"
         overlap = _core.describeCollision(self.collision_model, q)
         return f"in collision: {overlap}" if overlap else ""
 

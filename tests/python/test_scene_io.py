@@ -353,6 +353,10 @@ def test_bad_srdf_names_the_srdf(tmp_path):
     with pytest.raises(vgc.InvalidInputError) as caught:
         vgc.load_robot(vgc.robot.BUILTIN_ROBOTS["fetch"][0], srdf)
     assert caught.value.source == str(srdf) and caught.value.field == "group g joint"
+    empty = write(tmp_path, "", "empty.srdf")  # not the same as no SRDF: no groups, no disabled pairs
+    with pytest.raises(vgc.InvalidInputError, match="empty") as caught:
+        vgc.load_robot(vgc.robot.BUILTIN_ROBOTS["fetch"][0], empty)
+    assert caught.value.source == str(empty) and caught.value.field == "srdf"
 
 
 def test_bad_urdf_raises_a_vgc_error(tmp_path):
