@@ -24,7 +24,7 @@ def load_robot(urdf_path, srdf_path=None) -> RobotModel:
     as_path(urdf_path, "load_robot", "urdf_path")  # required; the SRDF is optional
     for path, field in ((urdf_path, "urdf"), (srdf_path, "srdf")):
         if path is not None and not as_path(path, "load_robot", f"{field}_path").is_file():
-            raise invalid(path, field, "no such file")
+            raise invalid(path, field, "not a regular file" if Path(path).exists() else "no such file")
     return RobotModel.fromFiles(str(urdf_path), "" if srdf_path is None else str(srdf_path))
 
 

@@ -104,8 +104,8 @@ def read_yaml(path) -> object:
     path = Path(path)
     if path.is_dir():
         raise invalid(path, "file", "is a folder, not a YAML file")
-    if not path.is_file():
-        raise invalid(path, "file", "no such file")
+    if not path.is_file():  # a device or a FIFO is no scene, and may never end
+        raise invalid(path, "file", "not a regular file" if path.exists() else "no such file")
     try:
         return parse_yaml(path.read_text())
     except yaml.YAMLError as error:
@@ -420,7 +420,7 @@ def _read_vgc_scene(data: dict, fields: Fields, path: Path) -> Scene:
         start = joint_values(robot, values, robot.defaultConfiguration(), fields, "start")
     target = fields.get(data, "target", "", default=None, kind=str)
     fixed_grasp = None
-    if "fixed_grasp" in data:
+    if data.get("fixed_grasp") is not None:  # null: none, as when the key is left out
         fixed_grasp = grasp_parameters(fields.get(data, "fixed_grasp", ""), fields.source)
     scene = Scene(
         name=fields.get(data, "name", "", default=path.stem, kind=str),

@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -119,6 +120,7 @@ def test_a_fixed_grasp_the_sampler_could_draw_loads(tmp_path):
     grasp = {"face": "left", "theta": 0.7, "s": 0.005}
     scene = vgc.load_scene(write(tmp_path, with_fixed_grasp(base_scene(), grasp)))
     assert scene.fixed_grasp == {**grasp, "alpha": 0.0}
+    assert vgc.load_scene(write(tmp_path, with_fixed_grasp(base_scene(), None))).fixed_grasp is None  # null: none
 
 
 def test_strings_that_read_as_numbers_are_written_quoted(tmp_path):
@@ -166,6 +168,9 @@ def test_malformed_yaml_and_missing_file(tmp_path):
         vgc.load_scene(write(tmp_path, "objects: [1, 2\n  - : :"))
     with pytest.raises(vgc.InvalidInputError, match="no such file"):
         vgc.load_scene(tmp_path / "missing.yaml")
+    os.mkfifo(tmp_path / "pipe.yaml")  # never read: it may never end
+    with pytest.raises(vgc.InvalidInputError, match="not a regular file"):
+        vgc.load_scene(tmp_path / "pipe.yaml")
     with pytest.raises(vgc.InvalidInputError, match="no such file or built-in scene .*box_table"):
         vgc.load_scene("box_tabel")  # a misspelt name lists the built-in scenes
     with pytest.raises(vgc.InvalidInputError, match=r"unknown object 'nope' \(objects: table, box_front"):
