@@ -318,9 +318,9 @@ def test_a_start_in_collision_fails_at_once():
 
 def test_a_start_beyond_a_limit_names_the_joint():
     scene = vgc.load_scene("cylinder_1")
-    names = [joint.name for joint in scene.robot.joints]
+    shoulder = [joint.name for joint in scene.robot.joints].index("shoulder_lift_joint")
     start = scene.start.copy()
-    start[names.index("shoulder_lift_joint")] = scene.robot.joints[names.index("shoulder_lift_joint")].upper + 0.1
+    start[shoulder] = scene.robot.joints[shoulder].upper + 0.1
     beyond = dataclasses.replace(scene, start=start)
     goal = scene.start[scene.robot.group(scene.group)]
     for result in (plan(beyond, method="ours"), vgc.solve(beyond, goal, "rrt_connect"), vgc.solve(beyond, goal)):
@@ -396,14 +396,14 @@ def test_bad_input_is_named():
         (dict(options=grasp_options(depth=0.2)), "depth"),  # deeper than the palm allows
         (dict(options=grasp_options(theta_range=(0.0,))), "theta_range"),
         (dict(options={"time_limit": 3.0}), "options"),
-        (dict(target=scene.objects[0]), "target"),  # the object, not its id
     ]
     for kwargs, field in cases:
         with pytest.raises(vgc.InvalidInputError) as error:
             plan(scene, **kwargs)
         assert error.value.field == field, kwargs
-    with pytest.raises(vgc.InvalidInputError, match="expected an object id"):
-        plan(scene, target=scene.objects[0])
+    with pytest.raises(vgc.InvalidInputError, match="expected an object id") as error:
+        plan(scene, target=scene.objects[0])  # the object, not its id
+    assert error.value.field == "target"
     with pytest.raises(vgc.InvalidInputError) as error:
         plan("cylinder_1")
     assert error.value.field == "scene"
