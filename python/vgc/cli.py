@@ -18,8 +18,9 @@ from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
 
 
 def _output_file(path: str | None, flag: str) -> Path | None:
-    """`path` as a file to write, its folder made: checked before any planning, by writing there,
-    so a bad path fails at once with exit status 2 instead of after the work."""
+    """`path` as a file to write: checked before any planning, by writing there (in the nearest
+    folder that exists, when its own is still to be made, as it is when the file is written), so a
+    bad path fails at once with exit status 2 instead of after the work, and leaves nothing."""
     if path is None:
         return None
     if not path:
@@ -27,12 +28,14 @@ def _output_file(path: str | None, flag: str) -> Path | None:
     target = Path(path)
     if target.is_dir():
         raise invalid(flag, path, "is a folder, not a file")
+    nearest = next(folder for folder in target.absolute().parents if folder.exists())
+    if not nearest.is_dir():
+        raise invalid(flag, path, f"{nearest} is a file, not a folder")
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
         if target.exists():
             open(target, "ab").close()  # writable, and left as it is
         else:
-            tempfile.TemporaryFile(dir=target.parent).close()
+            tempfile.TemporaryFile(dir=nearest).close()
     except OSError as error:
         raise invalid(flag, path, f"not writable ({error.strerror})") from None
     return target
@@ -51,6 +54,7 @@ def _keep_inputs(outputs: dict, inputs: dict) -> None:
 
 def _write(path: Path, text: str, flag: str) -> None:
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
     except OSError as error:
         raise invalid(flag, str(path), f"cannot write ({error.strerror})") from None

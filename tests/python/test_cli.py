@@ -43,7 +43,7 @@ def test_errors_exit_2_naming_file_and_field(tmp_path, capsys):
 
 
 def test_plan_writes_the_result_and_a_recording(tmp_path, capsys):
-    out, rrd = tmp_path / "result.json", tmp_path / "plan.rrd"
+    out, rrd = tmp_path / "runs" / "result.json", tmp_path / "recordings" / "plan.rrd"  # folders made as written
     code = main(["plan", "--scene", "cylinder_2", "--seed", "2", "--out", str(out), "--record", str(rrd)])
     printed = capsys.readouterr().out
     result = json.loads(out.read_text())
@@ -110,6 +110,7 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
         (["plan", "--scene", "cylinder_2", "--record", "/proc/plan.rrd"], "--record"),
         (["plan", "--scene", "cylinder_2", "--record", str(a_file), "--out", str(a_file)], "--record"),
         (["scenes", "generate", "--kind", "table", "--count", "1", "--seed", "-1", "--out", str(tmp_path)], "generate"),
+        (["plan", "--scene", "nowhere", "--out", str(tmp_path / "new" / "result.json")], "nowhere"),  # no folder left
     ]
     for command, flag in commands:
         assert main(command) == 2, command
