@@ -85,9 +85,11 @@ def test_the_mesh_check_sees_a_collision(shared, ours):
 
 def assert_commits_when_due(outer, batch):
     """Each commitment (s_thres grows by one) comes once s has reached s_thres: in the paper's loop
-    (batch 1) right after that run, with batch B within the B - 1 runs that complete its window."""
+    (batch 1) right after that run, with batch B within the B - 1 runs that complete its window, so
+    that s never passes s_thres by more than B - 1."""
     waited = 0  # runs since s reached s_thres without a commitment
     for before, after in zip(outer, outer[1:], strict=False):
+        assert before["s"] <= before["s_thres"] + batch - 1
         assert after["s_thres"] - before["s_thres"] in (0, 1)
         if after["s_thres"] != before["s_thres"]:
             assert before["s"] >= before["s_thres"]
