@@ -963,10 +963,15 @@ def planner_options_from(fields: dict) -> PlannerOptions:
 
 
 def planner_options(**overrides) -> PlannerOptions:
-    """PlannerOptions with some fields replaced (grasp options by a dict under 'grasp')."""
+    """PlannerOptions with some fields replaced (grasp options by a GraspOptions, or a dict of some
+    of its fields, under 'grasp')."""
     grasp = overrides.pop("grasp", None)
+    if isinstance(grasp, GraspOptions):
+        grasp = {name: getattr(grasp, name) for name in GraspOptions.__dataclass_fields__}
     if grasp is not None and not isinstance(grasp, dict):
-        raise invalid("PlannerOptions", "grasp", f"expected a dict of GraspOptions fields, got {type(grasp).__name__}")
+        raise invalid(
+            "PlannerOptions", "grasp", f"expected GraspOptions or a dict of its fields, got {type(grasp).__name__}"
+        )
     for name in overrides:
         if name not in PlannerOptions.__dataclass_fields__:
             raise invalid("PlannerOptions", name, "no such option")

@@ -432,6 +432,17 @@ def test_numpy_numbers_in_options_become_python_numbers():
     assert [type(v) for v in options.grasp.theta_range] == [float, float]
 
 
+def test_grasp_options_are_given_whole_or_in_part():
+    whole = planner_options(grasp=GraspOptions(clearance=np.float64(0.004)))
+    assert whole == planner_options(grasp={"clearance": 0.004}) and type(whole.grasp.clearance) is float
+    with pytest.raises(vgc.InvalidInputError) as error:
+        planner_options(grasp=GraspOptions(clearance=-1.0))
+    assert (error.value.source, error.value.field) == ("GraspOptions", "clearance")
+    with pytest.raises(vgc.InvalidInputError) as error:
+        planner_options(grasp=[("clearance", 0.004)])
+    assert error.value.field == "grasp"
+
+
 def test_rrt_connect_initialisation_gives_valid_seeded_plans(shared):
     """With initialisation="rrt_connect" TrajOpt starts from an RRT-Connect path to an IK solution
     of each grasp; the answer is valid and the same for the same seed."""
