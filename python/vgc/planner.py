@@ -479,7 +479,12 @@ class _Query:
         if self.recording is not None and kind != "rejected":  # a rejected grasp has no trajectory
             afresh = kind == "refinement" and result.initial != "given"  # see refine_from_start
             self.recording.log_attempt(
-                iteration, "refinement_afresh" if afresh else kind, result.trajectory, result.success, result.cost
+                iteration,
+                "refinement_afresh" if afresh else kind,
+                result.trajectory,
+                result.success,
+                result.cost,
+                state.get("committed", 0),
             )
 
 
@@ -523,6 +528,8 @@ def plan(
     link = scene.robot.linkIndex(sampler.gripper.link)
     solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
     query = _Query(scene, target, options, seed, np.random.default_rng(seed), sampler, started, solver, recording)
+    if recording is not None:
+        recording.log_target(target)
     reason = scene.invalidity(scene.start)
     if reason:
         return _finish(query, method, seed, None, None, "invalid_start", f"the start configuration is {reason}")
@@ -904,7 +911,8 @@ def _ways(ways: tuple | None, outer_costs: list, options: PlannerOptions) -> tup
 
 
 def _candidates(query: _Query, refinements: list) -> list:
-    """The valid refinements (outcome, grasp), each logged at its place, in the order submitted."""
+    """The valid refinements (outcome, grasp), each logged at its place, in the order submitted; each
+    cheaper than those before it recorded as the candidate."""
     candidates = []
     for refinement in refinements:
         refined = refinement.future.result()
@@ -912,8 +920,9 @@ def _candidates(query: _Query, refinements: list) -> list:
             refinement.iteration, "refinement", refinement.grasp, refined, at=refinement.place, **refinement.state
         )
         if refined.success:
+            cheapest = all(refined.cost < outcome.cost for outcome, _ in candidates)
             candidates.append((refined, refinement.grasp))
-            if query.recording is not None:
+            if query.recording is not None and cheapest:
                 query.recording.log_candidate(refinement.iteration, refined.trajectory, refined.cost)
     return candidates
 

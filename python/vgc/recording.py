@@ -98,14 +98,19 @@ class Recording:
         self._path = path
         self._rec.send_recording_name(scene.name)
         self._rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        for obj in scene.objects:
-            colour = TARGET_COLOUR if obj.id == scene.target else OBJECT_COLOUR
-            shape = _shape(obj.shape(), colour, rr.components.FillMode.Solid)
-            self._rec.log(f"world/objects/{_part(obj.id)}", _transform(obj.pose), shape, static=True)
+        self.log_target(scene.target)
         self._log_robot_geometry("world/robot", START_COLOUR, rr.components.FillMode.MajorWireframe, static=True)
         poses = _core.linkPoses(scene.robot, scene.start)
         for i in self._links:
             self._rec.log(self._link_path("world/robot", i), _transform(poses[i]), static=True)
+
+    def log_target(self, target: str | None) -> None:
+        """The scene's objects, solid, the one with id `target` in orange (plan() names the target it
+        plans for, which may not be the scene's own)."""
+        for obj in self.scene.objects:
+            colour = TARGET_COLOUR if obj.id == target else OBJECT_COLOUR
+            shape = _shape(obj.shape(), colour, rr.components.FillMode.Solid)
+            self._rec.log(f"world/objects/{_part(obj.id)}", _transform(obj.pose), shape, static=True)
 
     def log_grasp(self, iteration: int, grasp) -> None:
         """The grasp pose as axes at grasps/<iteration>, its parameters as values there and as a log line."""
@@ -135,7 +140,7 @@ class Recording:
         committed = np.asarray(committed, dtype=float).reshape(-1, len(self._group))
         for name, value in (("mu", mu), ("N", horizon), ("s", successes), ("s_thres", success_threshold)):
             self._rec.log(f"state/{name}", rr.Scalars(float(value)))
-        self._rec.log("state/committed", rr.Scalars(float(len(committed))))
+        self._rec.log("state/committed", rr.Scalars(float(len(committed) - 1)))  # row 0 is the start
         positions = self._gripper_positions(committed)
         self._rec.log(
             "committed",
@@ -144,7 +149,7 @@ class Recording:
         )
 
     def log_candidate(self, iteration: int, trajectory, cost: float) -> None:
-        """The best trajectory so far, at candidate (each iteration replaces the last)."""
+        """A new best trajectory, at candidate (it replaces the last one there)."""
         self._at(iteration)
         self._log_path("candidate", trajectory, CANDIDATE_COLOUR, 0.005, f"candidate {iteration}: cost {cost:.4g}")
         self._rec.log("cost/candidate", rr.Scalars(cost))

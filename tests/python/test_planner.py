@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import vgc
 from reference import mesh_penetrations, reference_fk
-from test_recording import read
+from test_recording import read, series
 from vgc import _core
 from vgc.grasps import GraspOptions, GraspSampler, scene_gripper
 from vgc.planner import (
@@ -646,10 +646,13 @@ def test_outer_runs_after_the_last_commitment_stop_within_mu(shared):
 
 
 def test_a_plan_is_recorded_step_by_step(tmp_path):
+    # A scene that names no target (as a MoveIt scene) planned for the one given to plan().
     scene = vgc.load_scene("cylinder_2")
+    untargeted = dataclasses.replace(scene, target=None)
     path = tmp_path / "plan.rrd"
-    with Recording(path, scene) as recording:
-        result = plan(scene, method="ours", seed=2, recording=recording)
+    with Recording(path, untargeted) as recording:
+        result = plan(untargeted, target=scene.target, method="ours", seed=2, recording=recording)
+    assert result.success, result.message
     columns = read(path)
     runs = result.details["iterations"]
     attempts = {entity for entity in columns if entity.startswith("/attempts/")}
@@ -657,6 +660,21 @@ def test_a_plan_is_recorded_step_by_step(tmp_path):
     grasps = {entity for entity in columns if entity.startswith("/grasps/")}
     assert len(grasps) == PlannerOptions().max_iterations
     assert "/motion/robot" in " ".join(columns) and "/result/path" in columns
+
+    cylinders = [o.id for o in scene.objects if o.type == "cylinder"]
+    colours = {i: columns[f"/world/objects/{i}"]["Cylinders3D:colors"][-1] for i in cylinders}
+    others = {str(c) for i, c in colours.items() if i != scene.target}
+    assert len(cylinders) == 3 and len(others) == 1 and str(colours[scene.target]) not in others
+    # The committed waypoints after each iteration are those the next outer run started from.
+    committed = dict(series(columns, "/state/committed"))
+    for run in runs:
+        if run["kind"] == "outer" and run["iteration"] > 0:
+            assert committed[run["iteration"] - 1] == run["committed"]
+    assert max(committed.values()) > 0
+    # Each candidate is cheaper than the one before; the last is the answer.
+    candidates = [value[0] for value in columns["/cost/candidate"]["Scalars:scalars"]]  # as logged
+    assert candidates == sorted(candidates, reverse=True) and len(set(candidates)) == len(candidates)
+    assert candidates[-1] == pytest.approx(result.cost)
 
 
 def test_refinements_go_on_the_way_that_gave_the_cheapest_candidate():

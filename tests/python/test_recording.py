@@ -65,7 +65,7 @@ def record(path, scene, mus, horizons, waypoints=7):
             recording.log_attempt(i, "outer", trajectory, success=i % 2 == 0, cost=1.0 + i, committed_count=i)
             recording.log_attempt(i, "refinement", trajectory, success=True, cost=0.5 + i)
             recording.log_candidate(i, trajectory, cost=0.5 + i)
-            recording.log_state(i, mu, horizon, successes=i, success_threshold=3, committed=trajectory[:i])
+            recording.log_state(i, mu, horizon, successes=i, success_threshold=3, committed=trajectory[: i + 1])
         recording.log_result(trajectory, success=True, cost=0.5, grasp=grasp)
     return goal
 
