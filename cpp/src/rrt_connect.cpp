@@ -232,6 +232,10 @@ RrtConnectResult search(const CollisionModel& model, const std::vector<int>& joi
     if (options.range > 0.0) planner->setRange(options.range);
     setup.setPlanner(planner);
   }
+  // OMPL's set-up draws samples of its own (a hundred, in its checks of the space): the budget and
+  // the race count the search's alone.
+  setup.setup();
+  *samples = 0;
   // The budget counts the samples that cost a check: not those the variant drops unchecked.
   auto checkedSamples = [&] { return *samples - (dynamic_domain ? dynamic_domain->droppedSamples() : 0); };
   const ob::PlannerTerminationCondition out_of_samples(

@@ -74,6 +74,11 @@ TEST_P(RrtConnectPlanners, ASampleBudgetEndsTheSearchExactlyWhenItRunsOut) {
   EXPECT_FALSE(stopped.success);
   EXPECT_EQ(stopped.status, "sample_limit");
   EXPECT_EQ(stopped.samples, options.max_samples);
+  // Below the hundred samples OMPL's set-up draws, too: only the search's own count.
+  options.max_samples = 1;
+  const RrtConnectResult first = planRrtConnect(model, joints, start, {goal}, options);
+  EXPECT_EQ(first.status, "sample_limit");
+  EXPECT_EQ(first.samples, 1);
 }
 
 TEST_P(RrtConnectPlanners, ARaceReturnsTheSearchThatDrewFewestSamplesWhateverTheTiming) {
