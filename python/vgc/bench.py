@@ -125,12 +125,29 @@ def make_trials(
                 "scenes",
                 f"two scenes are labelled '{scene['label']}' ({labels[scene['label']]['scene']}, {scene['scene']})",
             )
-    return [
+    left_out = set(without_fixed_grasp(scenes)) if "fixed_goal" in methods else set()
+    made = [
         Trial(s["scene"], s["label"], m, i, seed + i, time_limit, s.get("request"), s.get("target"), overrides)
         for s in scenes
         for m in methods
+        if m != "fixed_goal" or s["label"] not in left_out
         for i in range(trials)
     ]
+    if not made:
+        raise invalid("bench", "methods", "fixed_goal alone, and no scene has a hand-chosen grasp of its target")
+    return made
+
+
+def without_fixed_grasp(scenes: list[dict]) -> list[str]:
+    """The labels of `scenes` with no hand-chosen grasp of their target (MotionBenchMaker's, vgc
+    scenes without `fixed_grasp`): make_trials leaves Fixed Goal out there, having nothing to plan to."""
+    return [s["label"] for s in scenes if not _has_fixed_grasp(s["scene"], s.get("request"), s.get("target"))]
+
+
+@functools.cache
+def _has_fixed_grasp(scene: str, request: str | None, target: str | None) -> bool:
+    loaded = _scene(scene, request)
+    return loaded.fixed_grasp is not None and loaded.target is not None and target in (None, loaded.target)
 
 
 def trial_options(overrides: tuple, time_limit: float):

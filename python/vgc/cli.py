@@ -173,7 +173,7 @@ def _plan(args) -> int:
 
 
 def _bench(args) -> int:
-    from .bench import make_trials, run_sweep, scene_set
+    from .bench import make_trials, run_sweep, scene_set, without_fixed_grasp
 
     if args.executor == "dask" and not args.scheduler:
         raise invalid("bench", "scheduler", "--executor dask needs --scheduler ADDRESS")
@@ -181,6 +181,9 @@ def _bench(args) -> int:
     scenes = [scene for spec in args.scenes for scene in scene_set(spec)]
     overrides = _option_values(args.option, "bench")
     trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed, overrides)
+    if "fixed_goal" in args.methods and without_fixed_grasp(scenes):
+        count = len(without_fixed_grasp(scenes))
+        print(f"fixed_goal left out on {count} of {len(scenes)} scenes: they have no hand-chosen grasp of their target")
     scheduler = args.scheduler if args.executor == "dask" else None
     records = run_sweep(trials, out, args.workers, scheduler, progress=not args.quiet)
     keys = {t.key for t in trials}

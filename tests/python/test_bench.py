@@ -191,6 +191,19 @@ def test_scene_sets(shared, tmp_path):
     assert error.value.field == "methods"
 
 
+def test_fixed_goal_runs_only_where_a_scene_has_a_hand_chosen_grasp_of_its_target(shared):
+    tasks = scene_set(f"mbm:{shared / 'mbm' / 'fetch'}:1")  # MoveIt scenes: no hand-chosen grasps
+    scene = vgc.load_scene("cylinder_2")
+    other = next(o.id for o in scene.objects if o.id != scene.target)
+    scenes = [*scene_set("cylinder_2"), {"scene": "cylinder_2", "label": "other", "target": other}, *tasks]
+    trials = make_trials(scenes, ["fixed_goal", "vg_single"], trials=2, time_limit=30.0)
+    assert {t.label for t in trials if t.method == "fixed_goal"} == {"cylinder_2"}
+    assert {t.label for t in trials if t.method == "vg_single"} == {s["label"] for s in scenes}
+    with pytest.raises(vgc.InvalidInputError) as error:
+        make_trials(tasks, ["fixed_goal"], trials=1, time_limit=30.0)
+    assert error.value.field == "methods"
+
+
 @pytest.mark.parametrize("kind", ["table", "shelf"])
 def test_generated_scenes_are_valid_and_seeded(tmp_path, kind):
     (path,) = generate_scenes(kind, 1, seed=3, out=tmp_path / "a")
