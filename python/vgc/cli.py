@@ -2,8 +2,11 @@
 Ctrl-C prints one line and exits with status 130."""
 
 import argparse
+import dataclasses
+import inspect
 import json
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -12,6 +15,7 @@ import yaml
 
 from ._fields import brief
 from .errors import VgcError, invalid
+from .grasps import GraspOptions
 from .planner import METHODS, PlannerOptions, plan, planner_options_from
 from .scene_io import builtin_scene_names, load_request, load_scene, parse_yaml
 from .solvers import RRT_SOLVERS, SOLVERS, joint_goal, solve
@@ -234,8 +238,26 @@ def _scenes(args) -> int:
     return 0
 
 
-class _DefaultsFormatter(argparse.HelpFormatter):
-    """Help that names each option's default, where it has one worth naming."""
+def _options_epilog() -> str:
+    """The fields --option sets, each with its default and its one-line doc (the comment beside it
+    in the source, which the help then cannot contradict)."""
+    lines = ["--option fields (PlannerOptions; grasp.NAME for GraspOptions), with their defaults in YAML:"]
+    for prefix, options in (("", PlannerOptions()), ("grasp.", GraspOptions())):
+        try:
+            source = inspect.getsource(type(options))
+        except OSError:  # installed without its sources
+            source = ""
+        docs = dict(re.findall(r"^\s+(\w+): [^\n]*?  # ([^\n]*)$", source, re.MULTILINE))
+        for field in dataclasses.fields(options):
+            if field.name != "grasp":
+                value = json.dumps(getattr(options, field.name))  # JSON is YAML, as --option reads it
+                lines.append(f"  {prefix}{field.name}={value}  {docs.get(field.name, '')}".rstrip())
+    return "\n".join(lines)
+
+
+class _DefaultsFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help that names each option's default, where it has one worth naming; descriptions and
+    epilogs as written."""
 
     def _get_help_string(self, action):
         text = action.help or ""
@@ -283,7 +305,9 @@ def parser() -> argparse.ArgumentParser:
     )
     solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     solve_command.set_defaults(run=_solve)
-    plan_command = commands.add_parser("plan", help="plan a grasp of a target and the trajectory to it")
+    plan_command = commands.add_parser(
+        "plan", help="plan a grasp of a target and the trajectory to it", epilog=_options_epilog()
+    )
     plan_command.add_argument("--scene", required=True, help="a built-in scene, a vgc scene or a MoveIt PlanningScene")
     plan_command.add_argument("--request", help="a MotionPlanRequest YAML giving the start state")
     plan_command.add_argument("--target", help="the object to grasp (default: the scene's target)")
@@ -324,7 +348,9 @@ def parser() -> argparse.ArgumentParser:
     generate.add_argument("--seed", type=int, default=0, help="scene i is generated from seed SEED + i")
     generate.add_argument("--out", required=True, help="folder for the scene files")
     generate.set_defaults(run=_generate)
-    bench = commands.add_parser("bench", help="trials over scenes x methods x seeds, resumable (docs/experiments.md)")
+    bench = commands.add_parser(
+        "bench", help="trials over scenes x methods x seeds, resumable (docs/experiments.md)", epilog=_options_epilog()
+    )
     bench.add_argument("--scenes", nargs="+", default=["paper"], help="paper, scene names, files, folders, mbm:DIR[:N]")
     bench.add_argument("--methods", nargs="+", default=list(METHODS), help="methods to run")
     bench.add_argument("--trials", type=int, default=300, help="seeded trials per scene and method")

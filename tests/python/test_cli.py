@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import shutil
 import signal
@@ -7,7 +8,10 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 from vgc.cli import main
+from vgc.grasps import GraspOptions
+from vgc.planner import PlannerOptions, planner_options_from
 from vgc.scene_io import SCENES_DIR
 
 
@@ -178,6 +182,21 @@ def test_ctrl_c_stops_a_long_trajopt_solve_before_its_next_subproblem(shared):
     problem = ["--scene", str(folder / "scene0002.yaml"), "--request", str(folder / "request0002.yaml")]
     arguments = [*problem, "--solver", "trajopt", "--waypoints", "1000", "--time-limit", "120"]
     assert interrupt_solve(arguments, after=2.0) < 3.0  # 2 s: past the imports, early in the SQP
+
+
+@pytest.mark.parametrize("command", ["plan", "bench"])
+def test_the_help_lists_every_option_field_with_a_default_that_option_reads_back(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    listed = {}
+    for line in capsys.readouterr().out.splitlines():
+        name, equals, rest = line.strip().partition("=")
+        if equals and " " not in name:
+            value, doc = rest.split("  ", 1)  # each field with its one-line doc
+            listed[name] = yaml.safe_load(value)
+    grasp = {f"grasp.{f.name}" for f in dataclasses.fields(GraspOptions)}
+    assert set(listed) == {f.name for f in dataclasses.fields(PlannerOptions)} - {"grasp"} | grasp
+    assert planner_options_from(listed) == PlannerOptions()
 
 
 @pytest.mark.parametrize(
