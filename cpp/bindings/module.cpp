@@ -119,6 +119,7 @@ PYBIND11_MODULE(_core, core) {
       .def("jointIndex", &RobotModel::jointIndex, py::arg("name"), py::arg("field") = "joint")
       .def("knowsJoint", &RobotModel::knowsJoint, py::arg("name"))
       .def("groupNames", &RobotModel::groupNames)
+      .def("groupsWithoutJoints", &RobotModel::groupsWithoutJoints)
       .def("group", &RobotModel::group, py::arg("name"))
       .def("namedConfigurationNames", &RobotModel::namedConfigurationNames)
       .def("namedConfiguration", &RobotModel::namedConfiguration, py::arg("name"))

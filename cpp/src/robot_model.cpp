@@ -552,6 +552,10 @@ std::vector<std::string> RobotModel::groupNames() const {
   return names;
 }
 
+std::vector<std::string> RobotModel::groupsWithoutJoints() const {
+  return {groups_without_joints_.begin(), groups_without_joints_.end()};
+}
+
 const std::vector<int>& RobotModel::group(const std::string& name) const {
   auto found = groups_.find(name);
   if (found == groups_.end()) {

@@ -146,6 +146,16 @@ class SceneObject:
         }
 
 
+def group_problem(robot: RobotModel, group) -> str:
+    """Why `group` is no planning group of `robot`, or "" when it is one."""
+    known = ", ".join(robot.groupNames())
+    if isinstance(group, str) and group in robot.groupNames():
+        return ""
+    if isinstance(group, str) and group in robot.groupsWithoutJoints():
+        return f"planning group '{group}' has no joint to move (planning groups: {known})"
+    return f"unknown planning group {brief(group)} (known: {known})"
+
+
 def _same_items(a: tuple, b: tuple) -> bool:
     return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
 
@@ -179,9 +189,9 @@ class Scene:
         source = self.source or self.name
         if not isinstance(self.robot, RobotModel):
             raise invalid(source, "robot", f"expected a RobotModel, got {type(self.robot).__name__}")
-        if not isinstance(self.group, str) or self.group not in self.robot.groupNames():
-            known = ", ".join(self.robot.groupNames())
-            raise invalid(source, "group", f"unknown planning group {brief(self.group)} (known: {known})")
+        problem = group_problem(self.robot, self.group)
+        if problem:
+            raise invalid(source, "group", problem)
         self.start = real_vector(self.start, self.robot.dof, source, "start")
         if not isinstance(self.objects, list) or not all(isinstance(o, SceneObject) for o in self.objects):
             raise invalid(source, "objects", "expected a list of SceneObject")

@@ -18,6 +18,7 @@ from .scene import (
     Scene,
     SceneObject,
     grasp_parameters,
+    group_problem,
     pose_matrix,
     quaternion_from_rotation,
 )
@@ -276,8 +277,9 @@ def load_request(path, robot: RobotModel) -> PlanRequest:
 
 
 def _check_group(robot: RobotModel, group: str, fields: Fields, field: str) -> None:
-    if group not in robot.groupNames():
-        raise fields.error(field, f"unknown planning group '{group}' (known: {', '.join(robot.groupNames())})")
+    problem = group_problem(robot, group)
+    if problem:
+        raise fields.error(field, problem)
 
 
 def _joint_state(joint_state: dict, fields: Fields, field: str) -> dict[str, float]:

@@ -166,6 +166,7 @@ TEST(RobotModel, SrdfGroupsAndPairsAreReadAsMoveItReadsThem) {
   EXPECT_EQ(robot.group("middle"), (std::vector<int>{joint("b")}));
   EXPECT_EQ(robot.group("nested"), (std::vector<int>{joint("b"), joint("c")}));
   EXPECT_EQ(robot.group("whole"), (std::vector<int>{joint("a"), joint("b"), joint("c")}));
+  EXPECT_EQ(robot.groupsWithoutJoints(), (std::vector<std::string>{"tool"}));
   try {
     robot.group("tool");
     FAIL() << "a group without joints to move";

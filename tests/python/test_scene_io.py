@@ -394,6 +394,29 @@ def test_any_primitive_urdf_loads(tmp_path):
     assert robot.dof == 1 and robot.group("all") == [0]
 
 
+def test_a_group_without_a_joint_to_move_is_named_so(tmp_path):
+    urdf = write(
+        tmp_path,
+        """<robot name="arm"><link name="base"/><link name="upper"/><link name="tool"/>
+      <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="mount" type="fixed"><parent link="upper"/><child link="tool"/></joint></robot>""",
+        "arm.urdf",
+    )
+    srdf = write(
+        tmp_path,
+        "<robot name='arm'><group name='arm'><joint name='shoulder'/></group>"
+        "<group name='tool'><link name='tool'/></group></robot>",
+        "arm.srdf",
+    )
+    robot = vgc.load_robot(urdf, srdf)
+    assert robot.groupNames() == ["arm"] and robot.groupsWithoutJoints() == ["tool"]
+    for group, problem in (("tool", "planning group 'tool' has no joint to move"), ("hand", "unknown")):
+        with pytest.raises(vgc.InvalidInputError, match=problem) as error:
+            vgc.Scene("s", robot, "arm", np.zeros(1), group, [])
+        assert error.value.field == "group"
+
+
 def test_wrong_configurations_raise_vgc_errors(fetch):
     scene = vgc.load_scene("box_table")
     with pytest.raises(vgc.InvalidInputError):

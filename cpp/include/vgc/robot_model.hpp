@@ -80,6 +80,8 @@ class RobotModel {
 
   /// @brief Names of the planning groups (from the SRDF).
   std::vector<std::string> groupNames() const;
+  /// @brief Names of the SRDF groups without a movable joint (a gripper's links): no planning groups.
+  std::vector<std::string> groupsWithoutJoints() const;
   /// @brief Joint indices of a planning group; throws InvalidInput when unknown.
   const std::vector<int>& group(const std::string& name) const;
   /// @brief Names of the named configurations (SRDF group states).
