@@ -127,7 +127,8 @@ PYBIND11_MODULE(_core, core) {
       .def("lowerLimits", &RobotModel::lowerLimits)
       .def("upperLimits", &RobotModel::upperLimits)
       .def("withinLimits", &RobotModel::withinLimits, py::arg("q"), py::arg("tolerance") = 0.0)
-      .def("checkConfiguration", &RobotModel::checkConfiguration, py::arg("q"), py::arg("source") = "q")
+      .def("checkConfiguration", &RobotModel::checkConfiguration, py::arg("q"), py::arg("function"),
+           py::arg("argument") = "q")
       .def("isCollisionAllowed", &RobotModel::isCollisionAllowed, py::arg("link_a"), py::arg("link_b"))
       .def("allowedCollisions", &RobotModel::allowedCollisions)
       .def("chain", &RobotModel::chain, py::arg("link"));

@@ -271,6 +271,7 @@ Eigen::AlignedBox3d boundingBox(const Eigen::Isometry3d& pose, const Eigen::Vect
 }  // namespace
 
 std::string describeCollision(const CollisionModel& model, const Eigen::VectorXd& q) {
+  model.robot().checkConfiguration(q, "describeCollision");
   const std::vector<SignedDistance> overlaps = model.signedDistances(q, 0.0, false);
   const auto deepest = std::min_element(overlaps.begin(), overlaps.end(),
                                         [](const auto& a, const auto& b) { return a.distance < b.distance; });
@@ -392,7 +393,7 @@ struct CollisionModel::Impl {
   /// orders the tests, and links and primitives are placed when a test first needs them, so that a
   /// colliding check stops before placing the others (most of a planner's checks collide).
   [[gnu::noinline]] bool collides(const RobotModel& robot, const Eigen::VectorXd& q, Scratch& scratch) const {
-    robot.checkConfiguration(q);
+    robot.checkConfiguration(q, "inCollision");
     if (fixed_part_collides) return true;
     const std::vector<Link>& links = robot.links();
     scratch.poses.resize(links.size());
@@ -638,6 +639,7 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
   if (!(std::isfinite(cutoff) && cutoff >= 0.0)) {
     throw InvalidInput("signedDistances", "cutoff", "must be finite and not negative");
   }
+  robot_->checkConfiguration(q, "signedDistances");
   const auto poses = linkPoses(*robot_, q);
   const auto placed = impl_->place(poses);
   std::vector<SignedDistance> distances;
@@ -704,6 +706,7 @@ std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, cons
     }
   }
   if (!(cutoff >= 0.0)) throw InvalidInput("pairDistances", "cutoff", "must not be negative or NaN");
+  robot_->checkConfiguration(q, "pairDistances");
   thread_local std::vector<Eigen::Isometry3d> storage;  // the dense check's inner loop: no allocation
   std::vector<Eigen::Isometry3d>& poses = storage;
   linkPoses(*robot_, q, poses);

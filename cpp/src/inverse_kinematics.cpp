@@ -86,7 +86,7 @@ double ReachBall::centreDistance(const Eigen::Vector3d& point) const {
 
 ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int link,
                     const Eigen::VectorXd& configuration) {
-  robot.checkConfiguration(configuration, "configuration");
+  robot.checkConfiguration(configuration, "reachBall", "configuration");
   robot.checkLink(link, "reachBall");
   robot.checkJoints(joints, "reachBall");
   const auto poses = linkPoses(robot, configuration);
@@ -134,7 +134,7 @@ ReachBall reachBall(const RobotModel& robot, const std::vector<int>& joints, int
 
 IkResult solveIk(const RobotModel& robot, const std::vector<int>& joints, int link, const Eigen::Isometry3d& target,
                  const Eigen::VectorXd& seed_configuration, const IkOptions& options) {
-  robot.checkConfiguration(seed_configuration, "seed_configuration");
+  robot.checkConfiguration(seed_configuration, "solveIk", "seed_configuration");
   robot.checkLink(link, "solveIk");
   robot.checkJoints(joints, "solveIk");
   validatePose(target, "solveIk", "target");

@@ -22,7 +22,7 @@ void placeWithAncestors(const std::vector<Link>& links, int link, const Eigen::V
 }  // namespace
 
 void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses) {
-  robot.checkConfiguration(q);
+  robot.checkConfiguration(q, "linkPoses");
   const auto& links = robot.links();
   poses.resize(links.size());
   for (std::size_t i = 0; i < links.size(); ++i) {
@@ -31,7 +31,7 @@ void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Ei
 }
 
 void linkPosesTo(const RobotModel& robot, const Eigen::VectorXd& q, int link, std::vector<Eigen::Isometry3d>& poses) {
-  robot.checkConfiguration(q);
+  robot.checkConfiguration(q, "linkPosesTo");
   robot.checkLink(link, "linkPosesTo");
   poses.resize(robot.links().size());
   placeWithAncestors(robot.links(), link, q, poses);
@@ -45,6 +45,7 @@ std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::V
 
 Eigen::Isometry3d linkPose(const RobotModel& robot, const Eigen::VectorXd& q, int link) {
   robot.checkLink(link, "linkPose");
+  robot.checkConfiguration(q, "linkPose");
   return linkPoses(robot, q)[link];
 }
 
@@ -75,6 +76,7 @@ Jacobian jacobian(const RobotModel& robot, const Eigen::VectorXd& q, int link, c
   if (!point_in_link.allFinite() || point_in_link.cwiseAbs().maxCoeff() > kMaxExtent) {
     throw InvalidInput("jacobian", "point_in_link", "must be finite and within " + numberText(kMaxExtent) + " m");
   }
+  robot.checkConfiguration(q, "jacobian");
   const auto poses = linkPoses(robot, q);
   return pointJacobian(robot, poses, link, poses[link] * point_in_link);
 }

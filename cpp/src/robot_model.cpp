@@ -612,28 +612,31 @@ bool RobotModel::withinLimits(const Eigen::VectorXd& q, double tolerance) const 
   return true;
 }
 
-void RobotModel::checkConfiguration(const Eigen::VectorXd& q, const std::string& source) const {
+void RobotModel::checkConfiguration(const Eigen::VectorXd& q, std::string_view function,
+                                    std::string_view argument) const {
   if (q.size() != dof()) {
-    throw InvalidInput(source, "size",
+    throw InvalidInput(std::string(function), std::string(argument),
                        "expected " + std::to_string(dof()) + " joint values, got " + std::to_string(q.size()));
   }
   for (int i = 0; i < dof(); ++i) {
-    if (!std::isfinite(q[i])) throw InvalidInput(source, joints_[i].name, "value is not finite");
-    if (std::abs(q[i]) > kMaxExtent) {
-      throw InvalidInput(source, joints_[i].name,
-                         "value " + numberText(q[i]) + " is beyond +-" + numberText(kMaxExtent));
-    }
+    if (std::isfinite(q[i]) && std::abs(q[i]) <= kMaxExtent) continue;
+    const std::string problem = std::isfinite(q[i])
+                                    ? "value " + numberText(q[i]) + " is beyond +-" + numberText(kMaxExtent)
+                                    : std::string("value is not finite");
+    throw InvalidInput(std::string(function), std::string(argument) + "." + joints_[i].name, problem);
   }
 }
 
-void RobotModel::checkConfigurations(const Eigen::MatrixXd& trajectory, const std::string& source) const {
+void RobotModel::checkConfigurations(const Eigen::MatrixXd& trajectory, std::string_view function,
+                                     std::string_view argument) const {
   if (trajectory.cols() != dof()) {
-    throw InvalidInput(source, "trajectory",
+    throw InvalidInput(std::string(function), std::string(argument),
                        "expected a waypoints x " + std::to_string(dof()) + " array, got " +
                            std::to_string(trajectory.rows()) + " x " + std::to_string(trajectory.cols()));
   }
   for (Eigen::Index row = 0; row < trajectory.rows(); ++row) {
-    checkConfiguration(trajectory.row(row).transpose(), source + " trajectory row " + std::to_string(row));
+    checkConfiguration(trajectory.row(row).transpose(), function,
+                       std::string(argument) + "[" + std::to_string(row) + "]");
   }
 }
 

@@ -321,7 +321,7 @@ RrtConnectResult planRrtConnect(const CollisionModel& model, const std::vector<i
   const auto clock_start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
   const RobotModel& robot = model.robot();
-  robot.checkConfiguration(start, "start");
+  robot.checkConfiguration(start, "planRrtConnect", "start");
   robot.checkJoints(joints, "planRrtConnect");
   const int m = static_cast<int>(joints.size());
   if (goals.empty()) throw InvalidInput("planRrtConnect", "goals", "no goal configuration");

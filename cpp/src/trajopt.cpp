@@ -219,7 +219,7 @@ double trajectoryCost(const Eigen::MatrixXd& trajectory, const CostWeights& weig
 
 std::string poseGoalClash(const CollisionModel& model, const Eigen::VectorXd& start, const TrajOptGoal& goal,
                           double tolerance, const TrajOptOptions& options) {
-  model.robot().checkConfiguration(start, "start");
+  model.robot().checkConfiguration(start, "poseGoalClash", "start");
   if (goal.kind != TrajOptGoal::Kind::Pose) throw InvalidInput("poseGoalClash", "goal", "must be a pose goal");
   model.robot().checkLink(goal.link, "poseGoalClash", "goal.link");
   validatePose(goal.pose, "poseGoalClash", "goal.pose");
@@ -250,7 +250,7 @@ TrajOptResult solveTrajOpt(const CollisionModel& model, const std::vector<int>& 
   const auto clock_start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count(); };
   const RobotModel& robot = model.robot();
-  robot.checkConfiguration(start, "start");
+  robot.checkConfiguration(start, "solveTrajOpt", "start");
   robot.checkJoints(joints, "solveTrajOpt");
   const int m = static_cast<int>(joints.size());
   if (waypoints < 3 || waypoints > kMaxTrajOptWaypoints) {

@@ -91,8 +91,18 @@ TEST(RobotModel, UrdfWithoutSrdfGetsOneGroupOfAllJoints) {
   const RobotModel robot = RobotModel::fromUrdf(twoLinkUrdf("<axis xyz='0 0 1'/>"));
   EXPECT_EQ(robot.group("all").size(), 1u);
   EXPECT_THROW(robot.group("arm"), InvalidInput);
-  EXPECT_THROW(robot.checkConfiguration(Eigen::VectorXd::Constant(1, NAN)), InvalidInput);
-  EXPECT_THROW(robot.checkConfiguration(Eigen::VectorXd::Zero(2)), InvalidInput);
+  const auto rejected = [&](const Eigen::VectorXd& q) {
+    try {
+      robot.checkConfiguration(q, "f", "q");
+    } catch (const InvalidInput& error) {
+      return error.source() + " " + error.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(rejected(Eigen::VectorXd::Constant(1, NAN)), "f q.j");  // the function, the argument, the joint
+  EXPECT_EQ(rejected(Eigen::VectorXd::Constant(1, 2e4)), "f q.j");
+  EXPECT_EQ(rejected(Eigen::VectorXd::Zero(2)), "f q");
+  EXPECT_EQ(rejected(Eigen::VectorXd::Zero(1)), "accepted");
 }
 
 TEST(RobotModel, HostileInputRaisesInsteadOfCrashing) {
@@ -103,7 +113,7 @@ TEST(RobotModel, HostileInputRaisesInsteadOfCrashing) {
   EXPECT_FALSE(robot->withinLimits(Eigen::VectorXd::Constant(robot->dof(), INFINITY)));
   EXPECT_FALSE(test::fetchWithTurningRolls()->withinLimits(Eigen::VectorXd::Constant(robot->dof(), INFINITY)));
   EXPECT_THROW(robot->isCollisionAllowed(-1, 0), InvalidInput);
-  EXPECT_THROW(robot->checkConfiguration(Eigen::VectorXd::Constant(robot->dof(), 1e300)), InvalidInput);
+  EXPECT_THROW(robot->checkConfiguration(Eigen::VectorXd::Constant(robot->dof(), 1e300), "f"), InvalidInput);
   // A chain of links deeper than the stack allowed (addLink recursed) and quadratic cycle checks.
   std::string chain = "<robot name='c'>";
   for (int i = 0; i <= RobotModel::kMaxLinks; ++i) chain += "<link name='l" + std::to_string(i) + "'/>";

@@ -718,7 +718,7 @@ def is_link(link) -> bool:
 def test_link_poses_and_limits(q):
     dof = FETCH.dof
     same_as_float_copy("linkPoses", lambda v: _core.linkPoses(FETCH, v), q, valid=vector_of(q, dof))
-    same_as_float_copy("checkConfiguration", FETCH.checkConfiguration, q, valid=vector_of(q, dof))
+    same_as_float_copy("checkConfiguration", lambda v: FETCH.checkConfiguration(v, "f"), q, valid=vector_of(q, dof))
     within = same_as_float_copy("withinLimits", FETCH.withinLimits, q, valid=vector_of(q, dof, None))
     if vector_of(q, dof, None) and not np.all(np.isfinite(float_copy(q))):
         assert within is False  # NaN and infinity lie outside every limit, a continuous joint's too

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -98,10 +99,12 @@ class RobotModel {
   /// @brief True when every joint lies within its limits (within `tolerance`); false for NaN or infinite values.
   /// Throws InvalidInput unless q has dof() entries.
   bool withinLimits(const Eigen::VectorXd& q, double tolerance = 0.0) const;
-  /// @brief Throws InvalidInput naming `source` unless q has dof() finite entries of at most kMaxExtent.
-  void checkConfiguration(const Eigen::VectorXd& q, const std::string& source = "q") const;
-  /// @brief checkConfiguration for each row of `trajectory` (waypoints x dof); errors name the row.
-  void checkConfigurations(const Eigen::MatrixXd& trajectory, const std::string& source) const;
+  /// @brief Throws InvalidInput unless q has dof() finite entries of at most kMaxExtent; it names
+  /// `function` and `argument` (argument.joint for a bad value).
+  void checkConfiguration(const Eigen::VectorXd& q, std::string_view function, std::string_view argument = "q") const;
+  /// @brief checkConfiguration for each row of `trajectory` (waypoints x dof); errors name argument[row].
+  void checkConfigurations(const Eigen::MatrixXd& trajectory, std::string_view function,
+                           std::string_view argument = "trajectory") const;
   /// @brief Throws InvalidInput naming `source` and `field` unless `link` is a link index.
   void checkLink(int link, const std::string& source, const std::string& field = "link") const;
 
