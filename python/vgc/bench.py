@@ -291,9 +291,21 @@ def _run_locally(pending: list[Trial], workers: int, keep) -> None:
                 finished, futures = wait(futures, return_when=FIRST_COMPLETED)
                 for future in finished:
                     keep(future.result())
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
+        except BaseException:  # Ctrl-C, or a trial that raised: the running trials serve nothing now
+            _terminate_workers(pool)
             raise
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """Drops the queued trials and stops the pool's processes at once: leaving its block (and the
+    interpreter's exit) would wait for the trials they run."""
+    if hasattr(pool, "terminate_workers"):  # Python 3.14
+        pool.terminate_workers()
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
 
 
 def _run_on_dask(pending: list[Trial], scheduler, keep) -> None:

@@ -76,6 +76,29 @@ def test_an_interrupted_sweep_resumes_without_losing_or_repeating_a_trial(tmp_pa
     assert len(keys) == 3 and len(set(keys)) == 3
 
 
+def test_ctrl_c_stops_a_sweep_and_its_workers_at_once(tmp_path):
+    # Each trial would plan for its whole minute: a million iterations.
+    command = [sys.executable, "-m", "vgc.cli", "bench", "--scenes", "box_table", "--methods", "ours"]
+    command += ["--trials", "4", "--workers", "2", "--time-limit", "60", "--quiet", "--out", str(tmp_path / "s")]
+    command += ["--option", "max_iterations=1000000"]
+    process = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE)
+    time.sleep(8)  # past the imports, the workers' start and into the first trials
+    assert process.poll() is None
+    os.killpg(process.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to every process of the group
+    interrupted = time.monotonic()
+    assert process.wait(timeout=30) == 130, process.stderr.read()
+    assert time.monotonic() - interrupted < 10  # not after the trials' minute
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:  # the workers go with it
+        try:
+            os.killpg(process.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        raise AssertionError("worker processes outlived the interrupted sweep")
+
+
 def test_trials_run_with_their_options_and_a_folder_keeps_one_set(tmp_path):
     options = {"grasp_draws": 1, "grasp.clearance": 0.005}
     trials = make_trials(scene_set("cylinder_2"), ["vg_single"], trials=1, time_limit=30.0, options=options)
