@@ -150,7 +150,8 @@ def _plan(args) -> int:
     finally:
         if recording is not None:
             recording.close()
-            if bad_input and record_path.is_file():  # no recording, as no result file (a device stays)
+            # Bad input found after the recording began (none is, as plan() checks first): no half recording.
+            if bad_input and recording.written and record_path.is_file():  # a device stays
                 record_path.unlink()
     record = result.to_json()
     if out:

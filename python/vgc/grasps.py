@@ -169,7 +169,8 @@ class GraspSampler:
             raise invalid(
                 scene.source or scene.name,
                 "target",
-                f"'{target}' does not fit between the fingers ({gripper.opening:.3f} m open)",
+                f"'{target}' does not fit between the fingers ({gripper.opening:.3f} m open) with "
+                f"{options.clearance} m to spare on each side (GraspOptions.clearance)",
             )
 
     def sample(self, rng: np.random.Generator) -> Grasp:

@@ -528,7 +528,9 @@ def plan(
     link = scene.robot.linkIndex(sampler.gripper.link)
     solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
     query = _Query(scene, target, options, seed, np.random.default_rng(seed), sampler, started, solver, recording)
-    if recording is not None:
+    if method == "fixed_goal":
+        _check_fixed_grasp(scene, target, sampler)
+    if recording is not None:  # the input checked: a recording begins only now (Recording)
         recording.log_target(target)
     reason = scene.invalidity(scene.start)
     if reason:
@@ -663,15 +665,21 @@ def _variable_goal(query: _Query, grasps: int):
     return _best_or_failure(query, best)
 
 
-def _fixed_goal(query: _Query):
-    """Fixed Goal baseline: TrajOpt once to the scene's hand-chosen grasp."""
-    spec = query.scene.fixed_grasp
+def _check_fixed_grasp(scene: Scene, target: str, sampler: GraspSampler) -> None:
+    """Fixed Goal's grasp is the scene's hand-chosen one, of `target`, and one `sampler` (with the
+    plan's grasp options) could draw."""
+    source = scene.source or scene.name
+    spec = scene.fixed_grasp
     if spec is None:
-        raise invalid(query.scene.source or query.scene.name, "fixed_grasp", "the scene has no hand-chosen grasp")
-    if query.target != query.scene.target:
-        raise invalid(
-            "plan", "target", f"Fixed Goal's hand-chosen grasp is of '{query.scene.target}', not '{query.target}'"
-        )
+        raise invalid(source, "fixed_grasp", "the scene has no hand-chosen grasp")
+    if target != scene.target:
+        raise invalid("plan", "target", f"Fixed Goal's hand-chosen grasp is of '{scene.target}', not '{target}'")
+    sampler.check(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0), source, "fixed_grasp.")
+
+
+def _fixed_goal(query: _Query):
+    """Fixed Goal baseline: TrajOpt once to the scene's hand-chosen grasp (_check_fixed_grasp)."""
+    spec = query.scene.fixed_grasp
     start = query.scene.start[query.joints]
     grasp = query.facing(query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))
     if query.recording is not None:

@@ -85,30 +85,49 @@ class Recording:
         self._group = np.asarray(scene.robot.group(scene.group))
         self._links = [i for i, link in enumerate(scene.robot.links) if link.collision]
         self._last_iteration = -1
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        # A stream of its own rather than the global one, so plans in several threads record side by side.
-        self._rec = rr.RecordingStream("vgc")
-        # Wall-clock log_time would be a third timeline on which the motion robot has no pose.
-        self._rec.set_log_time_enabled(False)
-        try:
-            self._rec.save(path, default_blueprint=BLUEPRINT)
-        except RuntimeError as error:  # rerun's file sink: a full disk, a device that takes no data
-            raise invalid("Recording", "path", f"cannot write {path} ({error})") from None
-        self._path = path
-        self._rec.send_recording_name(scene.name)
-        self._rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        self.log_target(scene.target)
-        self._log_robot_geometry("world/robot", START_COLOUR, rr.components.FillMode.MajorWireframe, static=True)
-        poses = _core.linkPoses(scene.robot, scene.start)
-        for i in self._links:
-            self._rec.log(self._link_path("world/robot", i), _transform(poses[i]), static=True)
+        self._path = Path(path)
+        self._target = scene.target
+        self._stream = None  # opened by the first entry (_rec)
+
+    @property
+    def written(self) -> bool:
+        """True once an entry has been logged: the file (and its folders) exist from then on."""
+        return self._stream is not None
+
+    @property
+    def _rec(self) -> rr.RecordingStream:
+        """The file's stream, opened (with the scene) at the first entry: a plan refused as bad input,
+        before any, writes no file and leaves an earlier one there as it was."""
+        if self._stream is None:
+            self._path.parent.mkdir(parents=True, exist_ok=True)
+            # A stream of its own rather than the global one, so plans in several threads record side by side.
+            stream = rr.RecordingStream("vgc")
+            # Wall-clock log_time would be a third timeline on which the motion robot has no pose.
+            stream.set_log_time_enabled(False)
+            try:
+                stream.save(self._path, default_blueprint=BLUEPRINT)
+            except RuntimeError as error:  # rerun's file sink: a full disk, a device that takes no data
+                raise invalid("Recording", "path", f"cannot write {self._path} ({error})") from None
+            self._stream = stream
+            stream.send_recording_name(self.scene.name)
+            stream.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+            self._log_objects()
+            self._log_robot_geometry("world/robot", START_COLOUR, rr.components.FillMode.MajorWireframe, static=True)
+            poses = _core.linkPoses(self.scene.robot, self.scene.start)
+            for i in self._links:
+                stream.log(self._link_path("world/robot", i), _transform(poses[i]), static=True)
+        return self._stream
 
     def log_target(self, target: str | None) -> None:
-        """The scene's objects, solid, the one with id `target` in orange (plan() names the target it
+        """Draws the object with id `target` in orange, the others grey (plan() names the target it
         plans for, which may not be the scene's own)."""
+        self._target = target
+        if self._stream is not None:
+            self._log_objects()
+
+    def _log_objects(self) -> None:
         for obj in self.scene.objects:
-            colour = TARGET_COLOUR if obj.id == target else OBJECT_COLOUR
+            colour = TARGET_COLOUR if obj.id == self._target else OBJECT_COLOUR
             shape = _shape(obj.shape(), colour, rr.components.FillMode.Solid)
             self._rec.log(f"world/objects/{_part(obj.id)}", _transform(obj.pose), shape, static=True)
 
@@ -170,7 +189,9 @@ class Recording:
             self._log_motion(trajectory)
 
     def close(self) -> None:
-        """Flush and close the file."""
+        """Flush and close the file (none where nothing was logged)."""
+        if self._stream is None:
+            return
         try:
             self._rec.flush()
         except RuntimeError as error:

@@ -69,6 +69,26 @@ def test_plan_errors_exit_2(capsys, tmp_path):
     assert not record.exists() and not out.exists()  # bad input leaves no files
 
 
+@pytest.mark.parametrize(
+    "bad, field",
+    [
+        (["--target", "table"], "target"),  # too wide for the fingers
+        (["--method", "fixed_goal", "--option", "grasp.theta_range=[0, 0.5]"], "fixed_grasp.theta"),
+    ],
+)
+def test_plan_input_refused_leaves_earlier_outputs_as_they_were(tmp_path, capsys, bad, field):
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "plan.rrd").write_bytes(b"an earlier recording")
+    (old / "plan.json").write_text("{}")
+    for record in (old / "plan.rrd", tmp_path / "new" / "deeper" / "plan.rrd"):
+        command = ["plan", "--scene", "box_table", *bad, "--record", str(record), "--out", str(old / "plan.json")]
+        assert main(command) == 2
+        assert f": {field}: " in capsys.readouterr().err
+    assert (old / "plan.rrd").read_bytes() == b"an earlier recording" and (old / "plan.json").read_text() == "{}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old"]  # no folder made for the new recording
+
+
 def test_plan_takes_planner_options_and_no_abbreviations(tmp_path, capsys):
     out = tmp_path / "plan.json"
     options = ["--option", "max_iterations=2", "--option", "grasp.clearance=6e-3"]  # YAML 1.2's floats too
