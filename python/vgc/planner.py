@@ -945,10 +945,17 @@ def _best_or_failure(query: _Query, best):
 
 
 def _run_counts(runs) -> dict:
-    """The result's `trajopt_runs` (outer runs and refinements that optimised) and `rejected_grasps`
-    (grasps rejected before optimising: those drawn again, and an iteration's last draw)."""
+    """The result's `trajopt_runs` (outer runs and refinements that optimised: not those rejected
+    before optimising, nor those the time limit stopped before their first SQP iteration, or before
+    they began) and `rejected_grasps` (grasps rejected before optimising: those drawn again, and an
+    iteration's last draw)."""
     rejected = sum(r["kind"] == "rejected" or (r["kind"] == "outer" and r["status"] in REJECTED_GRASP) for r in runs)
-    optimised = sum(r["kind"] in ("outer", "refinement") and r["status"] not in REJECTED_GRASP for r in runs)
+    optimised = sum(
+        r["kind"] in ("outer", "refinement")
+        and r["status"] not in REJECTED_GRASP
+        and not (r["status"] == "time_limit" and r["sqp_iterations"] == 0)
+        for r in runs
+    )
     return {"trajopt_runs": optimised, "rejected_grasps": rejected}
 
 

@@ -164,19 +164,21 @@ def assert_refinement_ways(refinements, refine_both):
 
 
 def test_run_counts_tell_runs_that_optimised_from_grasps_rejected_before():
-    def record(kind, status):
-        return {"kind": kind, "status": status}
+    def record(kind, status, sqp_iterations=0):
+        return {"kind": kind, "status": status, "sqp_iterations": sqp_iterations}
 
     records = [
         record("rejected", "invalid_goal"),  # drawn again
         record("outer", "unreachable_goal"),  # an iteration's last draw, rejected too
-        record("outer", "converged"),
-        record("outer", "max_iterations"),
-        record("refinement", "converged"),
+        record("outer", "converged", 9),
+        record("outer", "max_iterations", 40),
+        record("refinement", "converged", 12),
         record("refinement", "invalid_goal"),  # a refinement's goal clashes at mu_max: no grasp drawn
+        record("refinement", "time_limit", 3),  # stopped by the time limit, having optimised
+        record("refinement", "time_limit"),  # out of time before it began
         record("rrt_connect", "Exact solution"),
     ]
-    assert _run_counts(records) == {"trajopt_runs": 3, "rejected_grasps": 2}
+    assert _run_counts(records) == {"trajopt_runs": 4, "rejected_grasps": 2}
 
 
 @pytest.mark.parametrize("name", SCENES)
