@@ -67,10 +67,15 @@ FETCH_GRIPPER_LINKS = ("gripper_link", ("l_gripper_finger_link", "r_gripper_fing
 
 
 def scene_gripper(scene: Scene) -> Gripper:
-    """The gripper of the scene's robot (Fetch's parallel gripper)."""
-    if scene.robot_name != "fetch":
-        raise invalid(scene.source or scene.name, "robot", "grasp planning knows the Fetch gripper only")
-    return Gripper.from_robot(scene.robot, *FETCH_GRIPPER_LINKS)
+    """The gripper of the scene's robot: Fetch's parallel gripper, read from the robot's own links
+    of its names (whatever the robot's or its file's name)."""
+    link, fingers = FETCH_GRIPPER_LINKS
+    names = {robot_link.name for robot_link in scene.robot.links}
+    missing = [name for name in (link, *fingers) if name not in names]
+    if missing:
+        problem = f"grasp planning knows Fetch's parallel gripper only, and the robot has no link '{missing[0]}'"
+        raise invalid(scene.source or scene.name, "robot", problem)
+    return Gripper.from_robot(scene.robot, link, fingers)
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,14 @@
 """Grasp sampling against geometry computed here: pads, palm and object as placed primitives."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import vgc
 from reference import mesh_points, reference_fk
 from vgc import _core
-from vgc.grasps import FETCH_GRIPPER_LINKS, GraspOptions, GraspSampler, Gripper
+from vgc.grasps import FETCH_GRIPPER_LINKS, GraspOptions, GraspSampler, Gripper, scene_gripper
+from vgc.robot import FETCH_DIR
 from vgc.scene import Scene, SceneObject, quaternion_from_rotation
 
 
@@ -189,6 +192,25 @@ def test_round_objects_vary_the_approach_azimuth(fetch, gripper):
     assert -np.pi / 3 <= min(alphas) < -0.9 and 0.9 < max(alphas) <= np.pi / 3
     facing = sampler.grasp("round", 0.0, 0.0, 0.0).pose[:3, 0]
     np.testing.assert_allclose(facing, [1, 0, 0], atol=1e-12)  # alpha = 0 approaches from the robot's side
+
+
+def test_the_gripper_is_the_robots_own_whatever_its_name(fetch, gripper, tmp_path):
+    # A Fetch read from a file of another name grasps as the built-in one; a robot without the
+    # gripper's links is refused, naming the link.
+    (tmp_path / "my_arm.urdf").write_text((FETCH_DIR / "fetch.urdf").read_text())
+    renamed = vgc.load_robot(tmp_path / "my_arm.urdf", FETCH_DIR / "fetch.srdf")
+    scene = scene_with(renamed, "box", (0.06, 0.06, 0.06))
+    assert scene_gripper(dataclasses.replace(scene, robot_name="my_arm")) == gripper
+    (tmp_path / "arm.urdf").write_text(
+        '<robot name="fetch"><link name="base"/><link name="gripper_link"/>'
+        '<joint name="j" type="revolute"><parent link="base"/><child link="gripper_link"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    arm = vgc.load_robot(tmp_path / "arm.urdf")
+    other = Scene("test", arm, "fetch", np.zeros(1), "all", [], None)
+    with pytest.raises(vgc.InvalidInputError, match="no link 'l_gripper_finger_link'") as error:
+        scene_gripper(other)
+    assert error.value.field == "robot"
 
 
 def test_sampling_is_seeded(fetch, gripper):
