@@ -32,17 +32,26 @@ def _output_file(path: str | None, flag: str) -> Path | None:
     target = Path(path)
     if target.is_dir():
         raise invalid(flag, path, "is a folder, not a file")
-    nearest = next(folder for folder in target.absolute().parents if folder.exists())
+    if target.exists():
+        try:
+            open(target, "ab").close()  # writable, and left as it is
+        except OSError as error:
+            raise invalid(flag, path, f"not writable ({error.strerror})") from None
+    else:
+        _check_writable_within(target, flag, path)
+    return target
+
+
+def _check_writable_within(target: Path, flag: str, path: str) -> None:
+    """Raises unless a file can be made in `target`'s nearest folder that exists (itself, for a
+    folder), where its own folders would be made."""
+    nearest = next(folder for folder in (target.absolute(), *target.absolute().parents) if folder.exists())
     if not nearest.is_dir():
         raise invalid(flag, path, f"{nearest} is a file, not a folder")
     try:
-        if target.exists():
-            open(target, "ab").close()  # writable, and left as it is
-        else:
-            tempfile.TemporaryFile(dir=nearest).close()
+        tempfile.TemporaryFile(dir=nearest).close()
     except OSError as error:
         raise invalid(flag, path, f"not writable ({error.strerror})") from None
-    return target
 
 
 def _keep_inputs(outputs: dict, inputs: dict) -> None:
@@ -65,14 +74,12 @@ def _write(path: Path, text: str, flag: str) -> None:
 
 
 def _output_folder(path: str, flag: str) -> Path:
-    """`path` as a folder to write into (made if missing), checked before any work."""
+    """`path` as a folder to write into, checked before any work; made (by what writes there) only
+    once the input is checked too, so bad input leaves no folder."""
     target = Path(path)
     if target.exists() and not target.is_dir():
         raise invalid(flag, path, "is a file, not a folder")
-    try:
-        target.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise invalid(flag, path, f"cannot make the folder ({error.strerror})") from None
+    _check_writable_within(target, flag, path)
     return target
 
 
@@ -293,7 +300,12 @@ def parser() -> argparse.ArgumentParser:
     solve_command.add_argument("--request", required=True, help="a MotionPlanRequest YAML (start state, joint goal)")
     solve_command.add_argument("--solver", choices=SOLVERS, default="trajopt", help="the planner")
     solve_command.add_argument("--seed", type=int, default=0, help="RRT-Connect's seed (TrajOpt is deterministic)")
-    solve_command.add_argument("--waypoints", type=int, default=30, help="N: waypoints of the trajectory")
+    solve_command.add_argument(
+        "--waypoints",
+        type=int,
+        default=30,
+        help="N: waypoints of the trajectory (RRT-Connect: at least N, every vertex of its path kept)",
+    )
     solve_command.add_argument("--time-limit", type=float, default=10.0, help="seconds")
     solve_command.add_argument(
         "--initial", choices=("straight", *RRT_SOLVERS), default="straight", help="TrajOpt's initial trajectory"

@@ -69,6 +69,15 @@ def test_plan_errors_exit_2(capsys, tmp_path):
     assert not record.exists() and not out.exists()  # bad input leaves no files
 
 
+def test_a_sweep_or_generation_refused_makes_no_folder(tmp_path, capsys):
+    out = tmp_path / "new" / "folder"
+    assert main(["bench", "--scenes", "cylinder_2", "--methods", "nope", "--out", str(out)]) == 2
+    assert main(["scenes", "generate", "--kind", "table", "--count", "0", "--out", str(out)]) == 2
+    assert main(["bench", "--scenes", "cylinder_2", "--out", "/proc/sweep"]) == 2  # not writable
+    assert list(tmp_path.iterdir()) == []
+    assert len(capsys.readouterr().err.strip().splitlines()) == 3
+
+
 @pytest.mark.parametrize(
     "bad, field",
     [
