@@ -154,7 +154,8 @@ class Recording:
     def log_state(
         self, iteration: int, mu: float, horizon: int, successes: int, success_threshold: int, committed
     ) -> None:
-        """The commitment state as scalars under state/, and the committed waypoints' gripper path at committed."""
+        """The commitment state as scalars under state/, and the committed waypoints' gripper path at
+        committed (`committed`: the start, then the waypoints committed)."""
         self._at(iteration)
         committed = np.asarray(committed, dtype=float).reshape(-1, len(self._group))
         for name, value in (("mu", mu), ("N", horizon), ("s", successes), ("s_thres", success_threshold)):
