@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 scripts/install_deps.sh
 python -m pip install --quiet ".[test,dask,plots]"
-# The C++ tests build with CMake and Ninja: from PyPI where the machine has neither.
+# The C++ tests build with CMake and Ninja: from PyPI where the machine lacks either.
 command -v cmake >/dev/null && command -v ninja >/dev/null || python -m pip install --quiet cmake ninja
 
 cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release

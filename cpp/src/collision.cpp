@@ -741,6 +741,7 @@ std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, cons
 }
 
 double CollisionModel::minimumDistance(const Eigen::VectorXd& q, double cutoff) const {
+  robot_->checkConfiguration(q, "minimumDistance");
   double minimum = cutoff;
   for (const auto& entry : signedDistances(q, cutoff, false)) minimum = std::min(minimum, entry.distance);
   return minimum;

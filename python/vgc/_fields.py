@@ -4,6 +4,7 @@ import dataclasses
 import math
 import os
 import reprlib
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -139,6 +140,24 @@ def as_path(value, source: str, field: str) -> Path:
     if not isinstance(value, (str, os.PathLike)):
         raise invalid(source, field, f"expected a path (str or os.PathLike), got {type(value).__name__}")
     return Path(value)
+
+
+def unwritable(target: Path) -> str:
+    """Why `target` cannot be written: a file there, or one made in its nearest folder that exists
+    (itself, for a folder), where its own folders would be made; "" where it can. Probed by opening
+    the file to append, or by making a temporary one, so nothing changes."""
+    target = target.absolute()
+    try:
+        if target.exists() and not target.is_dir():  # a file, or a device such as /dev/null
+            open(target, "ab").close()
+            return ""
+        nearest = next(folder for folder in (target, *target.parents) if folder.exists())
+        if not nearest.is_dir():
+            return f"{nearest} is a file, not a folder"
+        tempfile.TemporaryFile(dir=nearest).close()
+    except OSError as error:
+        return f"not writable ({error.strerror})"
+    return ""
 
 
 def is_number(value) -> bool:

@@ -1,6 +1,7 @@
 """Benchmark sweeps: trials over scene sets x methods x seeds, one JSON line per finished trial
 (resumable), run on local processes or on a Dask distributed cluster. docs/experiments.md."""
 
+import contextlib
 import functools
 import json
 import math
@@ -107,7 +108,7 @@ def make_trials(
     overrides = tuple(sorted((options or {}).items()))
     if "time_limit" in dict(overrides):
         raise invalid("bench", "option", "time_limit is the sweep's own --time-limit, not an option")
-    trial_options(overrides, time_limit)
+    grasp_options = trial_options(overrides, time_limit).grasp
     for method in methods:
         if method not in METHODS:
             raise invalid("bench", "methods", f"unknown method '{method}' (one of {', '.join(METHODS)})")
@@ -125,29 +126,33 @@ def make_trials(
                 "scenes",
                 f"two scenes are labelled '{scene['label']}' ({labels[scene['label']]['scene']}, {scene['scene']})",
             )
-    left_out = set(without_fixed_grasp(scenes)) if "fixed_goal" in methods else set()
+    # Fixed Goal has nothing to plan to without a hand-chosen grasp of the target (MotionBenchMaker's
+    # scenes): it is left out there. One the sweep's grasp options exclude is an error, now.
+    fixed_goal = [s for s in scenes if _has_fixed_grasp(s, grasp_options)] if "fixed_goal" in methods else []
     made = [
         Trial(s["scene"], s["label"], m, i, seed + i, time_limit, s.get("request"), s.get("target"), overrides)
         for s in scenes
         for m in methods
-        if m != "fixed_goal" or s["label"] not in left_out
+        if m != "fixed_goal" or s in fixed_goal
         for i in range(trials)
     ]
-    if not made:
+    if methods == ["fixed_goal"] and scenes and not fixed_goal:
         raise invalid("bench", "methods", "fixed_goal alone, and no scene has a hand-chosen grasp of its target")
     return made
 
 
-def without_fixed_grasp(scenes: list[dict]) -> list[str]:
-    """The labels of `scenes` with no hand-chosen grasp of their target (MotionBenchMaker's, vgc
-    scenes without `fixed_grasp`): make_trials leaves Fixed Goal out there, having nothing to plan to."""
-    return [s["label"] for s in scenes if not _has_fixed_grasp(s["scene"], s.get("request"), s.get("target"))]
+def _has_fixed_grasp(scene: dict, grasp_options) -> bool:
+    """Whether `scene` (a scene_set entry) has a hand-chosen grasp of its target; raises where the
+    grasp options exclude it, as plan() would (the scene loaded, and so checked, here)."""
+    from .grasps import GraspSampler, scene_gripper
+    from .planner import check_fixed_grasp
 
-
-@functools.cache
-def _has_fixed_grasp(scene: str, request: str | None, target: str | None) -> bool:
-    loaded = _scene(scene, request)
-    return loaded.fixed_grasp is not None and loaded.target is not None and target in (None, loaded.target)
+    loaded = _scene(scene["scene"], scene.get("request"))
+    target = scene.get("target") or loaded.target
+    if loaded.fixed_grasp is None or loaded.target is None or target != loaded.target:
+        return False
+    check_fixed_grasp(loaded, target, GraspSampler(loaded, target, scene_gripper(loaded), grasp_options))
+    return True
 
 
 def trial_options(overrides: tuple, time_limit: float):
@@ -252,7 +257,19 @@ def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, 
     `workers` local processes (0: one per core)."""
     if not fits_type(workers, int) or workers < 0:
         raise invalid("bench", "workers", f"must be 0 (one per core) or more, got {workers!r}")
-    out.mkdir(parents=True, exist_ok=True)
+    client = None if scheduler is None else _dask_client(scheduler)  # connected before anything is written
+    try:
+        return _sweep(trials, out, workers, client, progress)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _sweep(trials: list[Trial], out: Path, workers: int, client, progress: bool) -> list[dict]:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise invalid("bench", "out", f"cannot make {out} ({error.strerror})") from None
     records = load_records(out, repair=True)
     done = {record_key(r): r for r in records}
     for trial in trials:
@@ -273,8 +290,8 @@ def run_sweep(trials: list[Trial], out: Path, workers: int = 0, scheduler=None, 
             records.append(record)
             bar.update(record)
 
-        if pending and scheduler is not None:
-            _run_on_dask(pending, scheduler, keep)
+        if pending and client is not None:
+            _run_on_dask(pending, client, keep)
         elif pending:
             _run_locally(pending, workers or os.cpu_count() or 1, keep)
     bar.close()
@@ -305,25 +322,28 @@ def _terminate_workers(pool: ProcessPoolExecutor) -> None:
     processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
     pool.shutdown(wait=False, cancel_futures=True)
     for process in processes:
-        process.terminate()
+        with contextlib.suppress(ValueError, ProcessLookupError):  # closed, or gone already
+            process.terminate()
 
 
-def _run_on_dask(pending: list[Trial], scheduler, keep) -> None:
+def _dask_client(scheduler):
+    """`scheduler` (a dask.distributed Client, or its scheduler's address) as a connected Client."""
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client
     except ImportError:
         raise invalid("bench", "executor", "Dask is not installed: pip install 'vgc[dask]'") from None
     try:
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        return scheduler if isinstance(scheduler, Client) else Client(scheduler)
     except (ValueError, OSError) as error:  # a malformed address, or no scheduler there
         raise invalid("bench", "scheduler", f"cannot connect to {scheduler!r}: {error}") from None
-    try:
-        futures = client.map(run_trial, pending, pure=False)
-        for future in as_completed(futures):
-            keep(future.result())
-    finally:
-        if client is not scheduler:
-            client.close()
+
+
+def _run_on_dask(pending: list[Trial], client, keep) -> None:
+    from dask.distributed import as_completed
+
+    futures = client.map(run_trial, pending, pure=False)
+    for future in as_completed(futures):
+        keep(future.result())
 
 
 class _Progress:

@@ -8,12 +8,11 @@ import json
 import os
 import re
 import sys
-import tempfile
 from pathlib import Path
 
 import yaml
 
-from ._fields import brief
+from ._fields import brief, unwritable
 from .errors import VgcError, invalid
 from .grasps import GraspOptions
 from .planner import METHODS, PlannerOptions, plan, planner_options_from
@@ -32,26 +31,14 @@ def _output_file(path: str | None, flag: str) -> Path | None:
     target = Path(path)
     if target.is_dir():
         raise invalid(flag, path, "is a folder, not a file")
-    if target.exists():
-        try:
-            open(target, "ab").close()  # writable, and left as it is
-        except OSError as error:
-            raise invalid(flag, path, f"not writable ({error.strerror})") from None
-    else:
-        _check_writable_within(target, flag, path)
+    _check_writable_within(target, flag, path)
     return target
 
 
 def _check_writable_within(target: Path, flag: str, path: str) -> None:
-    """Raises unless a file can be made in `target`'s nearest folder that exists (itself, for a
-    folder), where its own folders would be made."""
-    nearest = next(folder for folder in (target.absolute(), *target.absolute().parents) if folder.exists())
-    if not nearest.is_dir():
-        raise invalid(flag, path, f"{nearest} is a file, not a folder")
-    try:
-        tempfile.TemporaryFile(dir=nearest).close()
-    except OSError as error:
-        raise invalid(flag, path, f"not writable ({error.strerror})") from None
+    problem = unwritable(target)
+    if problem:
+        raise invalid(flag, path, problem)
 
 
 def _keep_inputs(outputs: dict, inputs: dict) -> None:
@@ -138,7 +125,7 @@ def _plan(args) -> int:
     scene = load_scene(args.scene, args.request)
     workers = args.workers or min(os.cpu_count() or 1, 64)
     overrides = _option_values(args.option, "plan")
-    for name, flag in (("time_limit", "--time-limit"), ("batch", "--batch"), ("workers", "--workers")):
+    for name, flag in PLAN_FLAGS.items():
         if name in overrides:
             raise invalid("plan", f"option {name}", f"give it as {flag}")
     fields = {"time_limit": args.time_limit, "batch": args.batch, "workers": workers}
@@ -185,7 +172,7 @@ def _plan(args) -> int:
 
 
 def _bench(args) -> int:
-    from .bench import make_trials, run_sweep, scene_set, without_fixed_grasp
+    from .bench import make_trials, run_sweep, scene_set
 
     if args.executor == "dask" and not args.scheduler:
         raise invalid("bench", "scheduler", "--executor dask needs --scheduler ADDRESS")
@@ -193,9 +180,9 @@ def _bench(args) -> int:
     scenes = [scene for spec in args.scenes for scene in scene_set(spec)]
     overrides = _option_values(args.option, "bench")
     trials = make_trials(scenes, args.methods, args.trials, args.time_limit, args.seed, overrides)
-    if "fixed_goal" in args.methods and without_fixed_grasp(scenes):
-        count = len(without_fixed_grasp(scenes))
-        print(f"fixed_goal left out on {count} of {len(scenes)} scenes: they have no hand-chosen grasp of their target")
+    left_out = len(scenes) - len({t.label for t in trials if t.method == "fixed_goal"})
+    if "fixed_goal" in args.methods and left_out:
+        print(f"fixed_goal left out on {left_out} of {len(scenes)} scenes: no hand-chosen grasp of their target")
     scheduler = args.scheduler if args.executor == "dask" else None
     records = run_sweep(trials, out, args.workers, scheduler, progress=not args.quiet)
     keys = {t.key for t in trials}
@@ -246,9 +233,14 @@ def _scenes(args) -> int:
     return 0
 
 
-def _options_epilog() -> str:
-    """The fields --option sets, each with its default and its one-line doc (the comment beside it
-    in the source, which the help then cannot contradict)."""
+# PlannerOptions fields a command sets by flags of their own, not by --option.
+PLAN_FLAGS = {"time_limit": "--time-limit", "batch": "--batch", "workers": "--workers"}
+BENCH_FLAGS = {"time_limit": "--time-limit"}
+
+
+def _options_epilog(flags: dict) -> str:
+    """The fields --option sets (not those of `flags`), each with its default and its one-line doc
+    (the comment beside it in the source, which the help then cannot contradict)."""
     lines = ["--option fields (PlannerOptions; grasp.NAME for GraspOptions), with their defaults in YAML:"]
     for prefix, options in (("", PlannerOptions()), ("grasp.", GraspOptions())):
         try:
@@ -257,7 +249,7 @@ def _options_epilog() -> str:
             source = ""
         docs = dict(re.findall(r"^\s+(\w+): [^\n]*?  # ([^\n]*)$", source, re.MULTILINE))
         for field in dataclasses.fields(options):
-            if field.name != "grasp":
+            if field.name != "grasp" and field.name not in flags:
                 value = json.dumps(getattr(options, field.name))  # JSON is YAML, as --option reads it
                 lines.append(f"  {prefix}{field.name}={value}  {docs.get(field.name, '')}".rstrip())
     return "\n".join(lines)
@@ -319,7 +311,7 @@ def parser() -> argparse.ArgumentParser:
     solve_command.add_argument("--out", help="write the result JSON here (docs/results.md)")
     solve_command.set_defaults(run=_solve)
     plan_command = commands.add_parser(
-        "plan", help="plan a grasp of a target and the trajectory to it", epilog=_options_epilog()
+        "plan", help="plan a grasp of a target and the trajectory to it", epilog=_options_epilog(PLAN_FLAGS)
     )
     plan_command.add_argument("--scene", required=True, help="a built-in scene, a vgc scene or a MoveIt PlanningScene")
     plan_command.add_argument("--request", help="a MotionPlanRequest YAML giving the start state")
@@ -362,7 +354,9 @@ def parser() -> argparse.ArgumentParser:
     generate.add_argument("--out", required=True, help="folder for the scene files")
     generate.set_defaults(run=_generate)
     bench = commands.add_parser(
-        "bench", help="trials over scenes x methods x seeds, resumable (docs/experiments.md)", epilog=_options_epilog()
+        "bench",
+        help="trials over scenes x methods x seeds, resumable (docs/experiments.md)",
+        epilog=_options_epilog(BENCH_FLAGS),
     )
     bench.add_argument("--scenes", nargs="+", default=["paper"], help="paper, scene names, files, folders, mbm:DIR[:N]")
     bench.add_argument("--methods", nargs="+", default=list(METHODS), help="methods to run")

@@ -179,7 +179,10 @@ def generate_scenes(kind: str, count: int, seed: int, out: Path) -> list[Path]:
         raise invalid("generate", "count", "must be at least 1")
     if not 0 <= seed <= 2**32 - count:
         raise invalid("generate", "seed", f"must lie in [0, 2**32 - count] (count {count}), got {seed}")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise invalid("generate", "out", f"cannot make {out} ({error.strerror})") from None
     paths = []
     for index in range(count):
         scene = generate_scene(kind, seed + index)

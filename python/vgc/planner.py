@@ -19,7 +19,7 @@ import numpy as np
 
 from . import _core
 from ._fields import brief, checked_fields, fits_type
-from .errors import invalid
+from .errors import InvalidInputError, invalid
 from .grasps import Grasp, GraspOptions, GraspSampler, scene_gripper
 from .scene import Scene, SceneObject
 from .solvers import PlanResult, resample
@@ -484,7 +484,7 @@ class _Query:
                 result.trajectory,
                 result.success,
                 result.cost,
-                state.get("committed", 0),
+                None if afresh else state.get("committed"),  # ours' runs from committed waypoints
             )
 
 
@@ -529,8 +529,8 @@ def plan(
     solver = _Solver(scene, joints, link, scene.objects.index(sampler.object), sampler.options.clearance, options)
     query = _Query(scene, target, options, seed, np.random.default_rng(seed), sampler, started, solver, recording)
     if method == "fixed_goal":
-        _check_fixed_grasp(scene, target, sampler)
-    if recording is not None:  # the input checked: a recording begins only now (Recording)
+        check_fixed_grasp(scene, target, sampler)
+    if recording is not None:  # the input checked: the recording's file is made at its first entry, later
         recording.log_target(target)
     reason = scene.invalidity(scene.start)
     if reason:
@@ -665,20 +665,24 @@ def _variable_goal(query: _Query, grasps: int):
     return _best_or_failure(query, best)
 
 
-def _check_fixed_grasp(scene: Scene, target: str, sampler: GraspSampler) -> None:
-    """Fixed Goal's grasp is the scene's hand-chosen one, of `target`, and one `sampler` (with the
-    plan's grasp options) could draw."""
+def check_fixed_grasp(scene: Scene, target: str, sampler: GraspSampler) -> None:
+    """Raises unless Fixed Goal can plan: the scene has a hand-chosen grasp, of `target`, that
+    `sampler` (with the plan's grasp options) could draw."""
     source = scene.source or scene.name
     spec = scene.fixed_grasp
     if spec is None:
         raise invalid(source, "fixed_grasp", "the scene has no hand-chosen grasp")
     if target != scene.target:
         raise invalid("plan", "target", f"Fixed Goal's hand-chosen grasp is of '{scene.target}', not '{target}'")
-    sampler.check(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0), source, "fixed_grasp.")
+    try:
+        sampler.check(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0), source, "fixed_grasp.")
+    except InvalidInputError as error:  # the scene was read with the default grasp options
+        problem = str(error)[len(f"{error.source}: {error.field}: ") :]
+        raise invalid(source, error.field, f"{problem}, under these GraspOptions") from None
 
 
 def _fixed_goal(query: _Query):
-    """Fixed Goal baseline: TrajOpt once to the scene's hand-chosen grasp (_check_fixed_grasp)."""
+    """Fixed Goal baseline: TrajOpt once to the scene's hand-chosen grasp (check_fixed_grasp)."""
     spec = query.scene.fixed_grasp
     start = query.scene.start[query.joints]
     grasp = query.facing(query.sampler.grasp(spec["face"], spec["theta"], spec["s"], spec.get("alpha", 0.0)))

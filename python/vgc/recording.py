@@ -4,13 +4,12 @@ Open a recording with `rerun plan.rrd`. Two timelines: `iteration` (the algorith
 (the final trajectory played back in seconds).
 """
 
-from pathlib import Path
-
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
 from . import _core
+from ._fields import as_path, unwritable
 from .errors import invalid
 
 OBJECT_COLOUR = (160, 160, 160)
@@ -85,7 +84,11 @@ class Recording:
         self._group = np.asarray(scene.robot.group(scene.group))
         self._links = [i for i, link in enumerate(scene.robot.links) if link.collision]
         self._last_iteration = -1
-        self._path = Path(path)
+        self._path = as_path(path, "Recording", "path")
+        # Checked now, though made at the first entry: a bad path fails before any planning.
+        problem = "is a folder, not a file" if self._path.is_dir() else unwritable(self._path)
+        if problem:
+            raise invalid("Recording", "path", f"cannot write {self._path}: {problem}")
         self._target = scene.target
         self._stream = None  # opened by the first entry (_rec)
 
@@ -99,7 +102,10 @@ class Recording:
         """The file's stream, opened (with the scene) at the first entry: a plan refused as bad input,
         before any, writes no file and leaves an earlier one there as it was."""
         if self._stream is None:
-            self._path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                self._path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as error:
+                raise invalid("Recording", "path", f"cannot make {self._path.parent} ({error.strerror})") from None
             # A stream of its own rather than the global one, so plans in several threads record side by side.
             stream = rr.RecordingStream("vgc")
             # Wall-clock log_time would be a third timeline on which the motion robot has no pose.
@@ -139,17 +145,18 @@ class Recording:
         self._log_text(f"iteration {iteration}: grasp on {grasp.target}: {_describe(grasp.parameters)}")
 
     def log_attempt(
-        self, iteration: int, kind: str, trajectory, success: bool, cost: float, committed_count: int = 0
+        self, iteration: int, kind: str, trajectory, success: bool, cost: float, committed_count: int | None = None
     ) -> None:
         """A TrajOpt result ("outer", "refinement" or "refinement_afresh") as a gripper path at
-        attempts/<iteration>/<kind>."""
+        attempts/<iteration>/<kind>; `committed_count`: the committed waypoints it starts from."""
         self._at(iteration)
         verdict = "success" if success else "failure"
         label = f"{kind} {iteration}: {verdict}, cost {cost:.4g}"
         colour = SUCCESS_COLOUR if success else FAILURE_COLOUR
         self._log_path(f"attempts/{iteration}/{_part(kind)}", trajectory, colour, 0.004, label)
         self._rec.log(f"cost/{_part(kind)}", rr.Scalars(cost))
-        self._log_text(f"{label}, {committed_count} committed", level="INFO" if success else "WARN")
+        committed = "" if committed_count is None else f", from {committed_count} committed waypoints"
+        self._log_text(label + committed, level="INFO" if success else "WARN")
 
     def log_state(
         self, iteration: int, mu: float, horizon: int, successes: int, success_threshold: int, committed

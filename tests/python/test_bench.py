@@ -225,6 +225,11 @@ def test_fixed_goal_runs_only_where_a_scene_has_a_hand_chosen_grasp_of_its_targe
     with pytest.raises(vgc.InvalidInputError) as error:
         make_trials(tasks, ["fixed_goal"], trials=1, time_limit=30.0)
     assert error.value.field == "methods"
+    assert make_trials([], ["ours", "fixed_goal"], trials=1, time_limit=30.0) == []
+    # A hand-chosen grasp the sweep's grasp options exclude: refused before any trial runs.
+    with pytest.raises(vgc.InvalidInputError) as error:
+        make_trials(scene_set("box_table"), ["fixed_goal"], 1, 30.0, options={"grasp.theta_range": [0.0, 0.5]})
+    assert error.value.field == "fixed_grasp.theta" and "GraspOptions" in str(error.value)
 
 
 @pytest.mark.parametrize("kind", ["table", "shelf"])

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from vgc.cli import main
+from vgc.cli import BENCH_FLAGS, PLAN_FLAGS, main
 from vgc.grasps import GraspOptions
 from vgc.planner import PlannerOptions, planner_options_from
 from vgc.scene_io import SCENES_DIR
@@ -213,8 +213,8 @@ def test_ctrl_c_stops_a_long_trajopt_solve_before_its_next_subproblem(shared):
     assert interrupt_solve(arguments, after=2.0) < 3.0  # 2 s: past the imports, early in the SQP
 
 
-@pytest.mark.parametrize("command", ["plan", "bench"])
-def test_the_help_lists_every_option_field_with_a_default_that_option_reads_back(command, capsys):
+@pytest.mark.parametrize(("command", "flags"), [("plan", PLAN_FLAGS), ("bench", BENCH_FLAGS)])
+def test_the_help_lists_every_option_field_with_a_default_that_option_reads_back(command, flags, capsys, tmp_path):
     with pytest.raises(SystemExit):
         main([command, "--help"])
     listed = {}
@@ -224,8 +224,12 @@ def test_the_help_lists_every_option_field_with_a_default_that_option_reads_back
             value, doc = rest.split("  ", 1)  # each field with its one-line doc
             listed[name] = yaml.safe_load(value)
     grasp = {f"grasp.{f.name}" for f in dataclasses.fields(GraspOptions)}
-    assert set(listed) == {f.name for f in dataclasses.fields(PlannerOptions)} - {"grasp"} | grasp
+    assert set(listed) == {f.name for f in dataclasses.fields(PlannerOptions)} - {"grasp", *flags} | grasp
     assert planner_options_from(listed) == PlannerOptions()
+    scene = ["--scenes" if command == "bench" else "--scene", "cylinder_2"]
+    for name in flags:  # set by their flags, which --option refuses to stand in for
+        assert main([command, *scene, "--option", f"{name}=1", "--out", str(tmp_path / "out")]) == 2
+    assert not list(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize(

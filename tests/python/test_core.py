@@ -53,6 +53,8 @@ def test_a_configuration_beyond_reason_is_named_by_function_argument_and_joint()
             "trajectory[1]",
         ),
         "inCollisionBatch": (lambda: model.inCollisionBatch(trajectory), "trajectory[1]"),
+        "signedDistancesBatch": (lambda: model.signedDistancesBatch(trajectory, 0.1, False), "trajectory[1]"),
+        "minimumDistance": (lambda: model.minimumDistance(bad, 0.1), "q"),
     }
     for function, (call, argument) in calls.items():
         try:

@@ -673,6 +673,8 @@ def test_a_plan_is_recorded_step_by_step(tmp_path):
         if run["kind"] == "outer" and run["iteration"] > 0:
             assert committed[run["iteration"] - 1] == run["committed"]
     assert max(committed.values()) > 0
+    lines = columns["/log"]["TextLog:text"]
+    assert any(f"from {int(max(committed.values()))} committed waypoints" in str(line) for line in lines)
     # Each candidate is cheaper than the one before; the last is the answer.
     candidates = [value[0] for value in columns["/cost/candidate"]["Scalars:scalars"]]  # as logged
     assert candidates == sorted(candidates, reverse=True) and len(set(candidates)) == len(candidates)

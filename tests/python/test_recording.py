@@ -133,3 +133,13 @@ def test_failed_plan_has_no_motion(scene, tmp_path):
     columns = read(path)
     assert "/result/path" in columns
     assert not [entity for entity in columns if entity.startswith("/motion")]
+
+
+def test_a_path_no_recording_can_be_written_at_is_refused_at_once(scene, tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    for path in (tmp_path, a_file / "plan.rrd", 42):
+        with pytest.raises(vgc.InvalidInputError) as error:
+            Recording(path, scene)
+        assert (error.value.source, error.value.field) == ("Recording", "path")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"] and a_file.read_text() == ""
