@@ -415,6 +415,12 @@ def test_a_group_without_a_joint_to_move_is_named_so(tmp_path):
         with pytest.raises(vgc.InvalidInputError, match=problem) as error:
             vgc.Scene("s", robot, "arm", np.zeros(1), group, [])
         assert error.value.field == "group"
+        request = write(
+            tmp_path, {"group_name": group, "start_state": {"joint_state": {"name": [], "position": []}}}, "r.yaml"
+        )
+        with pytest.raises(vgc.InvalidInputError, match=problem) as error:
+            vgc.load_request(request, robot)
+        assert (error.value.source, error.value.field) == (str(request), "group_name")
 
 
 def test_wrong_configurations_raise_vgc_errors(fetch):
