@@ -639,8 +639,7 @@ std::vector<SignedDistance> CollisionModel::signedDistances(const Eigen::VectorX
   if (!(std::isfinite(cutoff) && cutoff >= 0.0)) {
     throw InvalidInput("signedDistances", "cutoff", "must be finite and not negative");
   }
-  robot_->checkConfiguration(q, "signedDistances");
-  const auto poses = linkPoses(*robot_, q);
+  const auto poses = linkPoses(*robot_, q, "signedDistances");
   const auto placed = impl_->place(poses);
   std::vector<SignedDistance> distances;
   auto finish = [&](SignedDistance& entry, const Eigen::Vector3d& other_center) {
@@ -706,10 +705,9 @@ std::vector<double> CollisionModel::pairDistances(const Eigen::VectorXd& q, cons
     }
   }
   if (!(cutoff >= 0.0)) throw InvalidInput("pairDistances", "cutoff", "must not be negative or NaN");
-  robot_->checkConfiguration(q, "pairDistances");
   thread_local std::vector<Eigen::Isometry3d> storage;  // the dense check's inner loop: no allocation
   std::vector<Eigen::Isometry3d>& poses = storage;
-  linkPoses(*robot_, q, poses);
+  linkPoses(*robot_, q, poses, "pairDistances");
   const auto& primitives = impl_->primitives;
   // Primitive i's pose and axis-aligned box.
   auto placed = [&](int i) {

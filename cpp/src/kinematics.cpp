@@ -21,8 +21,9 @@ void placeWithAncestors(const std::vector<Link>& links, int link, const Eigen::V
 
 }  // namespace
 
-void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses) {
-  robot.checkConfiguration(q, "linkPoses");
+void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses,
+               std::string_view function) {
+  robot.checkConfiguration(q, function);
   const auto& links = robot.links();
   poses.resize(links.size());
   for (std::size_t i = 0; i < links.size(); ++i) {
@@ -37,16 +38,15 @@ void linkPosesTo(const RobotModel& robot, const Eigen::VectorXd& q, int link, st
   placeWithAncestors(robot.links(), link, q, poses);
 }
 
-std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q) {
+std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::string_view function) {
   std::vector<Eigen::Isometry3d> poses;
-  linkPoses(robot, q, poses);
+  linkPoses(robot, q, poses, function);
   return poses;
 }
 
 Eigen::Isometry3d linkPose(const RobotModel& robot, const Eigen::VectorXd& q, int link) {
   robot.checkLink(link, "linkPose");
-  robot.checkConfiguration(q, "linkPose");
-  return linkPoses(robot, q)[link];
+  return linkPoses(robot, q, "linkPose")[link];
 }
 
 Jacobian pointJacobian(const RobotModel& robot, const std::vector<Eigen::Isometry3d>& poses, int link,
@@ -76,8 +76,7 @@ Jacobian jacobian(const RobotModel& robot, const Eigen::VectorXd& q, int link, c
   if (!point_in_link.allFinite() || point_in_link.cwiseAbs().maxCoeff() > kMaxExtent) {
     throw InvalidInput("jacobian", "point_in_link", "must be finite and within " + numberText(kMaxExtent) + " m");
   }
-  robot.checkConfiguration(q, "jacobian");
-  const auto poses = linkPoses(robot, q);
+  const auto poses = linkPoses(robot, q, "jacobian");
   return pointJacobian(robot, poses, link, poses[link] * point_in_link);
 }
 

@@ -12,11 +12,14 @@ namespace vgc {
 /// @brief A 6 x dof geometric Jacobian: rows 0-2 linear velocity, rows 3-5 angular velocity (base frame).
 using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 
-/// @brief Poses of every link in the robot base frame, in `links()` order.
-std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q);
+/// @brief Poses of every link in the robot base frame, in `links()` order; a bad `q` is named as
+/// `function`'s (the caller's, so that it checks `q` once).
+std::vector<Eigen::Isometry3d> linkPoses(const RobotModel& robot, const Eigen::VectorXd& q,
+                                         std::string_view function = "linkPoses");
 
 /// @brief linkPoses into `poses`, reusing its storage (no allocation once it holds every link).
-void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses);
+void linkPoses(const RobotModel& robot, const Eigen::VectorXd& q, std::vector<Eigen::Isometry3d>& poses,
+               std::string_view function = "linkPoses");
 
 /// @brief linkPoses of `link` and its ancestors only, into `poses` (sized to every link; the other
 /// entries keep what they held): all that pointJacobian and poseError need for that link.
