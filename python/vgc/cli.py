@@ -135,18 +135,11 @@ def _plan(args) -> int:
         from .recording import Recording  # rerun loads only when a recording is asked for
 
         recording = Recording(record_path, scene)
-    bad_input = False
-    try:
+    try:  # plan() checks its input before the recording's first entry: bad input writes no file
         result = plan(scene, args.target, args.method, args.seed, options, recording)
-    except VgcError:
-        bad_input = True
-        raise
     finally:
         if recording is not None:
             recording.close()
-            # Bad input found after the recording began (none is, as plan() checks first): no half recording.
-            if bad_input and recording.written and record_path.is_file():  # a device stays
-                record_path.unlink()
     record = result.to_json()
     if out:
         _write(out, json.dumps(record, indent=2), "--out")

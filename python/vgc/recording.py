@@ -93,11 +93,6 @@ class Recording:
         self._stream = None  # opened by the first entry (_rec)
 
     @property
-    def written(self) -> bool:
-        """True once an entry has been logged: the file (and its folders) exist from then on."""
-        return self._stream is not None
-
-    @property
     def _rec(self) -> rr.RecordingStream:
         """The file's stream, opened (with the scene) at the first entry: a plan refused as bad input,
         before any, writes no file and leaves an earlier one there as it was."""
